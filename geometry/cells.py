@@ -1,0 +1,232 @@
+"""Netgen OCC builders of the substrate block of a pillar-lattice symmetry cell.
+
+The substrate occupies 0 <= z <= t (mm) in the reference configuration, its bottom face z = 0
+lying on the plane of the pillar tops at first contact (the approach before contact is free
+rigid motion). The bottom face is partitioned along the pillar rim(s) r = pillar_radius around
+each pillar centre of the cell (see :mod:`geometry.lattice`). Named shapes:
+
+faces (3D) / edges (2D axisymmetric, coordinates (r, z) as (x, y)):
+  ``interface_pillar``   bottom face above the pillar tops
+  ``interface_backing``  bottom face between the pillars
+  ``grip``               top face z = t
+  ``symmetry_k``         mirror side faces, k = 0, 1, ... along the cell polygon
+                         (axisym: ``symmetry_0`` is the outer circle r = R)
+  ``periodic_k_minus`` / ``periodic_k_plus``  (periodic cell) side faces identified by the
+                         lattice translation a_k, k = 1, 2
+  ``axis``               (axisym) r = 0
+edges (3D) / vertex (2D): ``rim`` the pillar rim(s) on the bottom face.
+
+One refinement knob: the element size ``rim_size`` h (mm) on the pillar tops and along the rim,
+i.e. ``pillar_radius / h`` elements along the pillar radius; away from the rim elements grow with
+Netgen's ``grading`` up to ``max_size``. The module knows nothing of physics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from netgen import occ
+
+from .lattice import PlaneCell, axisym_cell_radius, min_periodic_pitch, plane_cell
+from .sizing import maxh
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class CellGeometry:
+    """An OCC substrate cell ready to mesh, with the facts callers need about it."""
+
+    kind: str
+    dim: int
+    shape: object  # netgen.occ.TopoDS_Shape
+    plane: PlaneCell
+    pillar_radius: float
+    thickness: float
+    rim_size: float
+    max_size: float
+    grading: float
+    symmetry_normals: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    periodic_pairs: dict[str, tuple[float, ...]] = field(default_factory=dict)
+
+    @property
+    def area(self) -> float:
+        """Area of the cell's bottom face (mm^2)."""
+        return self.plane.area
+
+    @property
+    def fraction(self) -> float:
+        """Pillars per cell (1/12, 1/2, 1)."""
+        return self.plane.fraction
+
+    @property
+    def pillar_area(self) -> float:
+        """Area of the pillar tops inside the cell (mm^2)."""
+        return sum(s.angle for s in self.plane.sectors) * 0.5 * self.pillar_radius**2
+
+    def occ_geometry(self):
+        return occ.OCCGeometry(self.shape, dim=self.dim)
+
+    def generate_mesh(self):
+        """Netgen mesh (``netgen.meshing.Mesh``); wrap with ``ngsolve.Mesh``."""
+        return self.occ_geometry().GenerateMesh(maxh=self.max_size, grading=self.grading)
+
+
+def _check(pillar_radius: float, pitch: float, thickness: float, rim_size: float) -> None:
+    for name, value in (("pillar_radius", pillar_radius), ("pitch", pitch),
+                        ("thickness", thickness), ("rim_size", rim_size)):
+        if not value > 0:
+            raise ValueError(f"{name}: must be > 0 mm, got {value}")
+    if pitch <= 2 * pillar_radius:
+        raise ValueError(f"pitch: must exceed 2 x pillar_radius = {2 * pillar_radius} mm, got {pitch}")
+
+
+def _default_max_size(pitch: float, thickness: float, rim_size: float) -> float:
+    return max(rim_size, min(pitch / 2, thickness / 3))
+
+
+def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float,
+                 rim_size: float, max_size: float = 0.0, grading: float = 0.3) -> CellGeometry:
+    """Build the substrate block of symmetry cell ``kind`` (wedge, triangle, periodic, axisym).
+
+    ``pitch`` is centre to centre (mm); ``max_size`` 0 picks min(pitch/2, thickness/3).
+    """
+    _check(pillar_radius, pitch, thickness, rim_size)
+    if kind == "periodic" and pitch <= min_periodic_pitch(pillar_radius):
+        raise ValueError(f"pitch: the periodic cell needs pitch > 4 r / sqrt(3) = "
+                         f"{min_periodic_pitch(pillar_radius):.6g} mm, got {pitch}")
+    max_size = max_size or _default_max_size(pitch, thickness, rim_size)
+    plane = plane_cell(kind, pitch)
+    if kind == "axisym":
+        return _axisym_cell(plane, pillar_radius, thickness, rim_size, max_size, grading)
+    return _prism_cell(plane, pillar_radius, thickness, rim_size, max_size, grading)
+
+
+def _polygon_face(vertices):
+    wp = occ.WorkPlane()
+    wp.MoveTo(*vertices[0])
+    for v in vertices[1:]:
+        wp.LineTo(*v)
+    return wp.Close().Face()
+
+
+def _pillar_discs(plane: PlaneCell, pillar_radius: float):
+    return [occ.WorkPlane().Circle(*s.centre, pillar_radius).Face() for s in plane.sectors]
+
+
+def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
+                grading: float) -> CellGeometry:
+    base = _polygon_face(plane.vertices)
+    pillar_top = base * occ.Glue(_pillar_discs(plane, r))
+    solid = occ.Glue([base.Extrude(t), pillar_top]).solids[0]
+
+    n_sides = len(plane.vertices)
+    normals = plane.side_normals
+    symmetry: dict[str, tuple[float, ...]] = {}
+    periodic: dict[str, tuple[float, ...]] = {}
+    side_names = [f"symmetry_{k}" for k in range(n_sides)]
+    if plane.kind == "periodic":
+        # sides 0, 2 are identified by a2 and sides 3, 1 by a1 (polygon s, t in [-1/2, 1/2])
+        side_names = ["periodic_2_minus", "periodic_1_plus", "periodic_2_plus", "periodic_1_minus"]
+    for face in solid.faces:
+        c = face.center
+        if abs(c.z) < _TOL:
+            face.name = "interface_pillar" if _inside_pillar(plane, r, face) else "interface_backing"
+            if face.name == "interface_pillar":
+                face.maxh = maxh(h, 3)
+        elif abs(c.z - t) < _TOL:
+            face.name = "grip"
+        else:
+            k = _side_of(plane, c.x, c.y)
+            face.name = side_names[k]
+            if plane.kind != "periodic":
+                symmetry[face.name] = (normals[k][0], normals[k][1], 0.0)
+    for edge in solid.edges:
+        c = edge.center
+        if abs(c.z) < _TOL and _on_rim(plane, r, c.x, c.y, edge):
+            edge.name = "rim"
+            edge.maxh = maxh(h, 3)
+    if plane.kind == "periodic":
+        p = plane.pitch
+        a1 = (p, 0.0, 0.0)
+        a2 = (p / 2, p * math.sqrt(3) / 2, 0.0)
+        by_name = {f.name: f for f in solid.faces}
+        for k, a in (("1", a1), ("2", a2)):
+            minus, plus = by_name[f"periodic_{k}_minus"], by_name[f"periodic_{k}_plus"]
+            minus.Identify(plus, f"periodic_{k}", occ.IdentificationType.PERIODIC,
+                           occ.gp_Trsf.Translation(occ.gp_Vec(*a)))
+            periodic[f"periodic_{k}"] = a
+    return CellGeometry(plane.kind, 3, solid, plane, r, t, h, max_size, grading, symmetry, periodic)
+
+
+def _inside_pillar(plane: PlaneCell, r: float, face) -> bool:
+    """A bottom face is a pillar top when all its vertices lie on or inside one pillar disc."""
+    points = [(v.p.x, v.p.y) for v in face.vertices]
+    return any(all(math.hypot(px - s.centre[0], py - s.centre[1]) < r * (1 + 1e-7) for px, py in points)
+               for s in plane.sectors)
+
+
+def _on_rim(plane: PlaneCell, r: float, x: float, y: float, edge) -> bool:
+    # the centre of mass of an arc lies inside the circle; test the arc's end points instead
+    points = [(v.p.x, v.p.y) for v in edge.vertices]
+    return any(all(abs(math.hypot(px - s.centre[0], py - s.centre[1]) - r) < 1e-7 for px, py in points)
+               and math.hypot(x - s.centre[0], y - s.centre[1]) < r for s in plane.sectors)
+
+
+def _side_of(plane: PlaneCell, x: float, y: float) -> int:
+    """Index of the polygon side whose line passes closest to (x, y)."""
+    best, best_d = -1, math.inf
+    for k, (nx, ny) in enumerate(plane.side_normals):
+        x0, y0 = plane.vertices[k]
+        d = abs((x - x0) * nx + (y - y0) * ny)
+        if d < best_d:
+            best, best_d = k, d
+    return best
+
+
+def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
+                 grading: float) -> CellGeometry:
+    """Rectangle (0, R) x (0, t) in the (r, z) half plane, bottom edge split at the rim.
+
+    The backing edge carries a collar r < x < r + 4h of element size h, so that the rim is
+    refined on both sides (Netgen's 2D mesher ignores vertex mesh sizes).
+    """
+    R = axisym_cell_radius(plane.pitch)
+    if R <= r:
+        raise ValueError(f"pitch: the axisymmetric cell radius {R:.6g} mm must exceed the pillar radius {r}")
+    collar = min(r + 4 * h, 0.5 * (r + R))
+    face = (occ.WorkPlane().MoveTo(0, 0).LineTo(r, 0).LineTo(collar, 0).LineTo(R, 0).LineTo(R, t)
+            .LineTo(0, t).Close().Face())
+    names = ["interface_pillar", "interface_backing", "interface_backing", "symmetry_0", "grip", "axis"]
+    for edge, name in zip(face.edges, names):
+        edge.name = name
+    for edge in face.edges[:2]:
+        edge.maxh = maxh(h, 2)
+    for v in face.vertices:
+        if abs(v.p.x - r) < _TOL and abs(v.p.y) < _TOL:
+            v.name = "rim"
+    return CellGeometry("axisym", 2, face, plane, r, t, h, max_size, grading,
+                        symmetry_normals={"symmetry_0": (1.0, 0.0)})
+
+
+def pillar_array(kind: str, pillar_radius: float, pitch: float, pillar_height: float,
+                 backing_thickness: float | None = None):
+    """The rigid pillar array under a cell, as an OCC solid for drawing (z <= 0).
+
+    Pillars of height ``pillar_height`` stand on a backing plate (thickness default
+    ``pillar_height / 2``) and are clipped to the cell prism; their tops lie in z = 0.
+    """
+    plane = plane_cell(kind, pitch)
+    b = backing_thickness if backing_thickness is not None else pillar_height / 2
+    hp = pillar_height
+    if kind == "axisym":
+        R = axisym_cell_radius(pitch)
+        return (occ.WorkPlane().MoveTo(0, -hp - b).LineTo(R, -hp - b).LineTo(R, -hp)
+                .LineTo(pillar_radius, -hp).LineTo(pillar_radius, 0).LineTo(0, 0).Close().Face())
+    base = _polygon_face(plane.vertices)
+    prism = base.Extrude(hp + b).Move((0, 0, -hp - b))
+    pillars = [occ.Cylinder(occ.Pnt(*s.centre, -hp - b / 2), occ.Z, r=pillar_radius, h=hp + b / 2)
+               for s in plane.sectors]
+    plate = base.Extrude(b).Move((0, 0, -hp - b))
+    return occ.Fuse([plate] + [prism * c for c in pillars])

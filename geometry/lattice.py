@@ -1,0 +1,123 @@
+"""Plane geometry of a hexagonal pillar lattice and of its exact symmetry cells (no OCC, no physics).
+
+Pillars of radius r sit on a hexagonal (triangular) lattice of pitch p (centre to centre, mm) with
+lattice vectors a1 = p (1, 0) and a2 = p (1/2, sqrt(3)/2). The area per pillar is the hexagonal
+cell area A = (sqrt(3)/2) p^2 (mm^2). Under normal load the lattice has mirror planes through
+neighbouring pillar centres and through their midpoints, so these plane cells are exact:
+
+- ``wedge``: the 30-60-90 triangle (pillar centre, half-pitch point, centroid of three pillars),
+  area A/12, holding a 30-degree sector of one pillar;
+- ``triangle``: the equilateral triangle of three pillar centres, area A/2, holding three
+  60-degree sectors (the paper's RVE);
+- ``periodic``: the rhombus spanned by a1, a2 centred on one pillar, area A, holding the whole
+  pillar; its opposite sides are identified by the translations a1 and a2;
+- ``axisym``: the disc of the same area A, radius R = p sqrt(sqrt(3) / (2 pi)): an approximation.
+
+Each polygon is given counter-clockwise; side k runs from vertex k to vertex k+1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+CELL_KINDS = ("wedge", "triangle", "periodic", "axisym")
+SQRT3 = math.sqrt(3.0)
+
+
+def hexagonal_cell_area(pitch: float) -> float:
+    """Area per pillar of a hexagonal lattice of pitch ``pitch`` (mm^2)."""
+    return 0.5 * SQRT3 * pitch**2
+
+
+def axisym_cell_radius(pitch: float) -> float:
+    """Radius of the disc with the hexagonal cell's area (mm)."""
+    return pitch * math.sqrt(SQRT3 / (2.0 * math.pi))
+
+
+def min_periodic_pitch(pillar_radius: float) -> float:
+    """Smallest pitch for which a pillar fits inside the rhombic cell centred on it (mm)."""
+    return 4.0 * pillar_radius / SQRT3
+
+
+@dataclass(frozen=True)
+class PillarSector:
+    """The part of one pillar top inside a cell: centre (x, y) and the angular range (rad)."""
+
+    centre: tuple[float, float]
+    start: float
+    stop: float
+
+    @property
+    def angle(self) -> float:
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class PlaneCell:
+    """A symmetry cell of the lattice in the plane of the pillar tops.
+
+    ``vertices`` is the counter-clockwise polygon (empty for ``axisym``), ``sectors`` the pillar
+    tops inside it, ``fraction`` the number of pillars the cell holds (1/12, 1/2 or 1), and
+    ``side_normals`` the outward unit normal of each polygon side.
+    """
+
+    kind: str
+    pitch: float
+    vertices: tuple[tuple[float, float], ...]
+    sectors: tuple[PillarSector, ...]
+    fraction: float
+
+    @property
+    def area(self) -> float:
+        return self.fraction * hexagonal_cell_area(self.pitch)
+
+    @property
+    def side_normals(self) -> tuple[tuple[float, float], ...]:
+        normals = []
+        n = len(self.vertices)
+        for k in range(n):
+            (x0, y0), (x1, y1) = self.vertices[k], self.vertices[(k + 1) % n]
+            length = math.hypot(x1 - x0, y1 - y0)
+            normals.append(((y1 - y0) / length, -(x1 - x0) / length))
+        return tuple(normals)
+
+    @property
+    def polygon_area(self) -> float:
+        """Shoelace area of ``vertices`` (equals ``area`` for the polygonal cells)."""
+        v = self.vertices
+        return 0.5 * sum(v[k][0] * v[(k + 1) % len(v)][1] - v[(k + 1) % len(v)][0] * v[k][1]
+                         for k in range(len(v)))
+
+
+def plane_cell(kind: str, pitch: float) -> PlaneCell:
+    """The plane symmetry cell ``kind`` of a hexagonal lattice of pitch ``pitch`` (mm)."""
+    p = pitch
+    if kind == "wedge":
+        vertices = ((0.0, 0.0), (p / 2, 0.0), (p / 2, p / (2 * SQRT3)))
+        sectors = (PillarSector((0.0, 0.0), 0.0, math.pi / 6),)
+        fraction = 1.0 / 12.0
+    elif kind == "triangle":
+        vertices = ((0.0, 0.0), (p, 0.0), (p / 2, p * SQRT3 / 2))
+        sectors = (
+            PillarSector(vertices[0], 0.0, math.pi / 3),
+            PillarSector(vertices[1], 2 * math.pi / 3, math.pi),
+            PillarSector(vertices[2], 4 * math.pi / 3, 5 * math.pi / 3),
+        )
+        fraction = 0.5
+    elif kind == "periodic":
+        a1 = (p, 0.0)
+        a2 = (p / 2, p * SQRT3 / 2)
+        vertices = tuple(
+            (s * a1[0] + t * a2[0], s * a1[1] + t * a2[1])
+            for s, t in ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
+        )
+        sectors = (PillarSector((0.0, 0.0), 0.0, 2 * math.pi),)
+        fraction = 1.0
+    elif kind == "axisym":
+        vertices = ()
+        sectors = (PillarSector((0.0, 0.0), 0.0, 2 * math.pi),)
+        fraction = 1.0
+    else:
+        raise ValueError(f"cell: unknown kind {kind!r} (allowed: {', '.join(CELL_KINDS)})")
+    return PlaneCell(kind, p, vertices, sectors, fraction)

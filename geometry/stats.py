@@ -1,0 +1,80 @@
+"""Mesh statistics of a built cell or probe: counts and the element size at the refined zone.
+
+``elements_along_radius`` is the measure of SPEC "Mesh measure": the pillar radius divided by the
+mean edge length h of the surface mesh on the pillar tops (3D) or the number of segments on the
+pillar top (2D axisymmetric, where it is an exact count). ``rim_edge_length`` is the mean length
+of the mesh segments along the rim edge (3D) or of the two segments meeting at the rim (2D).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MeshStatistics:
+    dim: int
+    vertices: int
+    elements: int
+    surface_elements: int
+    refined_surface_elements: int
+    mean_edge_length_refined: float  # mm, on the refined interface part
+    rim_edge_length: float           # mm, along the rim (nan if the shape has none)
+    elements_along_radius: float     # pillar (or contact-zone) radius / mean refined edge length
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _boundary_elements(mesh, names: set[str]) -> list[list[int]]:
+    from ngsolve import BND
+
+    return [[v.nr for v in el.vertices] for el in mesh.Elements(BND) if el.mat in names]
+
+
+def _edges(elements: list[list[int]]) -> set[tuple[int, int]]:
+    """Undirected vertex pairs of the sides of the given boundary elements."""
+    out = set()
+    for v in elements:
+        pairs = [(v[0], v[1])] if len(v) == 2 else [(v[k], v[(k + 1) % len(v)]) for k in range(len(v))]
+        out.update((min(a, b), max(a, b)) for a, b in pairs)
+    return out
+
+
+def _mean_length(points: np.ndarray, pairs) -> float:
+    if not pairs:
+        return float("nan")
+    idx = np.asarray(sorted(pairs))
+    return float(np.linalg.norm(points[idx[:, 0]] - points[idx[:, 1]], axis=1).mean())
+
+
+def mesh_statistics(mesh, radius: float, refined: str = "interface_pillar",
+                    outside: str = "interface_backing") -> MeshStatistics:
+    """Statistics of an NGSolve mesh whose refined surface region ``refined`` (of radius
+    ``radius``, mm) meets the surface region ``outside`` along the rim."""
+    from ngsolve import BND
+
+    points = np.array([p.p for p in mesh.ngmesh.Points()])
+    inner = _boundary_elements(mesh, {refined})
+    outer = _boundary_elements(mesh, {outside})
+    inner_edges = _edges(inner)
+    h = _mean_length(points, inner_edges)
+    if mesh.dim == 3:
+        rim = inner_edges & _edges(outer)
+        along = radius / h
+    else:
+        rim_vertices = {v for s in inner for v in s} & {v for s in outer for v in s}
+        rim = {e for e in inner_edges | _edges(outer) if rim_vertices & set(e)}
+        along = float(len(inner))
+    return MeshStatistics(
+        dim=mesh.dim,
+        vertices=mesh.nv,
+        elements=mesh.ne,
+        surface_elements=sum(1 for _ in mesh.Elements(BND)),
+        refined_surface_elements=len(inner),
+        mean_edge_length_refined=h,
+        rim_edge_length=_mean_length(points, rim),
+        elements_along_radius=along,
+    )

@@ -1,0 +1,141 @@
+"""The ``ngrve`` command line: ``ngrve mesh`` and ``ngrve run``.
+
+Bad input exits with status 2 and one line ``ngrve: error: KEY: reason`` on stderr, before any
+meshing starts; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+
+from . import __version__
+from .errors import ConfigError, NgrveError
+
+EXIT_BAD_INPUT = 2
+EXIT_NOT_AVAILABLE = 3
+
+
+def _add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", nargs="?", help="run configuration (TOML); default: the nominal "
+                   "configuration 5 (s = 0.256 mm gap, h = 0.070 mm) with czm3")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one config key, e.g. --set geometry.cell=triangle (repeatable)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ngrve",
+        description="Adhesive pull-off of soft incompressible substrates from rigid "
+                    "micro-pillared surfaces (NGSolve / Netgen OCC). Units: mm, N, MPa.")
+    parser.add_argument("--version", action="version", version=f"ngrve {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v, -vv)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p_mesh = sub.add_parser("mesh", help="build the mesh of a config and print its statistics")
+    _add_config_args(p_mesh)
+    p_mesh.add_argument("-o", "--output", metavar="MESH",
+                        help="also write the mesh: .vtu (ParaView) or .vol / .vol.gz (Netgen)")
+    p_mesh.add_argument("--show-config", action="store_true", help="print the resolved config")
+
+    p_run = sub.add_parser("run", help="run one compress-retract simulation")
+    _add_config_args(p_run)
+    p_run.add_argument("-o", "--output", metavar="OUT.h5", help="history file (overrides output.file)")
+    return parser
+
+
+def _load(args):
+    from .config import load_config
+
+    overrides = list(args.overrides)
+    if getattr(args, "output", None) and args.command == "run":
+        overrides.append(f"output.file={args.output!r}".replace("'", '"'))
+    return load_config(args.config, overrides)
+
+
+def _print_rows(rows, out) -> None:
+    for label, value in rows:
+        print(f"{label:<21}{value}", file=out)
+
+
+def _mesh_rows(config, model) -> list[tuple[str, str]]:
+    g, s = config.geometry, model.statistics
+    kind = f"lattice/{g.cell}" if g.model == "lattice" else f"probe/{g.probe_symmetry}"
+    rows = [("model", f"{kind}  (dim {s.dim})")]
+    if g.model == "lattice":
+        rows += [("pitch", f"{g.pitch:.6g} mm  (spacing {g.spacing:g} mm read as {g.spacing_is})"),
+                 ("cell area", f"{model.geometry.area:.6g} mm^2  ({model.geometry.fraction:.6g} pillar)")]
+    radius = "pillar radius" if g.model == "lattice" else "contact zone"
+    rows += [
+        ("elements", f"{s.elements}  (vertices {s.vertices}, surface elements {s.surface_elements})"),
+        ("rim size asked", f"{model.rim_size:.4g} mm"),
+        ("edge at rim", f"{s.rim_edge_length:.4g} mm (mean)"),
+        ("refined surface", f"{s.refined_surface_elements} elements, mean edge "
+                            f"{s.mean_edge_length_refined:.4g} mm"),
+        (f"along {radius}", f"{s.elements_along_radius:.3g} elements"),
+        ("build time", f"{model.build_seconds:.3f} s"),
+    ]
+    return rows
+
+
+def cmd_mesh(args, out=sys.stdout) -> int:
+    from .meshing import build_mesh, write_mesh
+    from .runtime import task_manager
+
+    config = _load(args)
+    if args.output and not (args.output.endswith((".vtu", ".vol", ".vol.gz"))):
+        raise ConfigError("--output", f"unknown mesh format of {args.output!r} "
+                          "(allowed: .vtu, .vol, .vol.gz)")
+    if args.show_config:
+        print(config.to_toml(), file=out)
+    with task_manager(config.solver.threads):
+        model = build_mesh(config)
+    rows = _mesh_rows(config, model)
+    if args.output:
+        rows.append(("written", write_mesh(model.mesh, args.output)))
+    _print_rows(rows, out)
+    return 0
+
+
+def cmd_run(args, out=sys.stdout) -> int:
+    from .hyperelastic import MixedField
+    from .meshing import build_mesh
+    from .runtime import task_manager
+
+    config = _load(args)
+    start = time.perf_counter()
+    with task_manager(config.solver.threads):
+        model = build_mesh(config)
+        field = MixedField(model.mesh, order=config.mesh.order,
+                           axisymmetric=model.mesh.dim == 2,
+                           periodic=bool(getattr(model.geometry, "periodic_pairs", None)))
+    _print_rows(_mesh_rows(config, model) + [("DOFs", str(field.ndof)),
+                                             ("set-up time", f"{time.perf_counter() - start:.3f} s")],
+                out)
+    print("ngrve: the compress-retract solver is not available in this version "
+          "(pull-off physics: issue 3)", file=sys.stderr)
+    return EXIT_NOT_AVAILABLE
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return {"mesh": cmd_mesh, "run": cmd_run}[args.command](args)
+    except ConfigError as exc:
+        print(f"ngrve: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except NgrveError as exc:
+        print(f"ngrve: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("ngrve: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

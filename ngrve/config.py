@@ -1,0 +1,703 @@
+"""Run configuration: one frozen dataclass per concern, read from and written to TOML.
+
+A config file has one table per concern; every key is optional and takes the default shown.
+Units: mm, N, MPa (= N/mm^2), kg/mm^3. Integers are accepted where a number is expected; booleans
+are not numbers; a float is accepted where an integer is expected only if it is integral.
+
+``[geometry]``
+    ``model = "lattice"``
+        ``"lattice"`` (reduced cell of a hexagonal pillar array) | ``"probe"`` (curved compliant
+        substrate pressed onto a rigid surface).
+    ``cell = "wedge"``
+        Lattice cell: ``"wedge"`` (30-60-90 triangle, 1/12 pillar) | ``"triangle"`` (the three
+        pillar centres, 1/2 pillar) | ``"periodic"`` (rhombic one-pillar cell, periodic sides) |
+        ``"axisym"`` (2D axisymmetric circular cell of the same area, an approximation).
+        Ignored by the probe model.
+    ``pillar_radius = 0.070``
+        mm, > 0.
+    ``pillar_height = 0.070``
+        mm, > 0.
+    ``spacing = 0.256``
+        mm, > 0; its meaning is set by ``spacing_is``.
+    ``spacing_is = "gap"``
+        ``"gap"`` (edge to edge: pitch = spacing + 2 pillar_radius) | ``"pitch"`` (centre to
+        centre: pitch = spacing). The pitch must exceed 2 pillar_radius (no overlapping pillars)
+        and, for the lattice cell ``"periodic"``, 4 pillar_radius / sqrt(3) (the pillar must fit
+        inside the rhombic cell centred on it).
+    ``substrate_thickness = 0.6``
+        mm, > 0; for the lattice model it must exceed ``pillar_height``.
+    ``probe_radius = 5.0``
+        mm, > 0; probe: radius of the compliant sphere.
+    ``probe_height = 5.0``
+        mm, 0 < probe_height <= probe_radius; probe: height of the spherical cap.
+    ``probe_symmetry = "axisym"``
+        Probe: ``"axisym"`` (2D axisymmetric, exact for a sphere on a flat) | ``"quarter"`` (3D
+        quarter model).
+    ``surface = "flat"``
+        Probe: the rigid surface, ``"flat"`` | ``"pillars"``.
+
+``[material]`` (incompressible neo-Hookean substrate)
+    ``shear_modulus = 0.005``
+        MPa, > 0. The plane-strain modulus is E* = 4 shear_modulus (E = 3 mu, nu = 0.5).
+    ``density = 1.02e-6``
+        kg/mm^3, >= 0.
+
+``[cohesive]`` (normal traction-separation law between substrate and rigid surface)
+    ``preset = "czm3"``
+        ``"czm1"`` | ``"czm2"`` | ``"czm3"`` | ``"czm4"`` (the paper's laws, see
+        :data:`COHESIVE_PRESETS`) | ``"none"``. A preset sets ``work``, ``strength`` and
+        ``stiffness``; a table may repeat them only with the preset's values (so a stored
+        resolved config reloads). To give your own values, set ``preset = "none"``.
+    ``law = "bilinear"``
+        ``"bilinear"`` | ``"exponential"``.
+    ``work = 3.0e-4``
+        N/mm, > 0: work of adhesion w.
+    ``strength = 0.026``
+        MPa, > 0: peak traction sigma.
+    ``stiffness = 5.0``
+        N/mm^3, > 0: initial stiffness K; the bilinear law needs delta0 = sigma/K below
+        deltaf = 2 w / sigma, that is K > sigma^2 / (2 w).
+    ``activation = "contact"``
+        ``"contact"`` (a point bonds when its gap first closes) | ``"always"`` (the potential
+        acts wherever the gap is inside the cohesive range).
+    ``smoothing = 0.05``
+        Dimensionless, 0 <= smoothing < 0.5: fraction of delta0 over which the kinks of the
+        bilinear law are rounded.
+
+``[mesh]``
+    ``elements_per_radius = 10.0``
+        > 0: elements along the pillar radius at the rim, h = pillar_radius / n.
+    ``elements_in_cohesive_zone = 0.0``
+        >= 0; 0 = not used. If > 0 it wins over ``elements_per_radius``, which is then
+        ignored: h = l / n at the rim, with the cohesive-zone length l = E* w / sigma^2.
+        The probe model uses the same rules for the element size in its contact zone.
+    ``order = 2``
+        Integer >= 2: displacement order k of the Taylor-Hood pair P_k / P_(k-1).
+    ``grading = 0.3``
+        0 < grading < 1: Netgen's mesh grading.
+    ``max_size = 0.0``
+        mm, >= 0: element size away from the rim; 0 = automatic.
+    ``contact_radius = 0.0``
+        mm, >= 0; probe: radius of the refined contact zone around the probe's apex; 0 =
+        automatic (1.25 x the largest of the Hertz contact radius at the indentation or preload
+        and the JKR zero-load contact radius, capped at 0.8 x the grip radius).
+
+``[loading]``
+    ``initial_gap = 0.071``
+        mm, >= 0: gap between substrate and surface at the start.
+    ``preload = 1.2e-4``
+        N, >= 0: compressive force at which loading reverses; per pillar for lattice cells, for
+        the whole probe for the probe model.
+    ``indentation = 0.0``
+        mm, >= 0; if > 0 the compression is controlled by this grip displacement instead of
+        ``preload``. At least one of ``preload`` and ``indentation`` must be > 0.
+    ``max_step = 0.002``
+        mm, > 0: largest grip-displacement step.
+
+``[solver]``
+    ``method = "arclength"``
+        ``"displacement"`` | ``"arclength"`` | ``"dynamic"``.
+    ``inverse = "auto"``
+        ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
+    ``threads = 0``
+        Integer >= 0; 0 = all cores.
+    ``newton_tol = 1e-8``
+        > 0: Newton residual tolerance, relative to the force scale.
+    ``max_newton = 30``
+        Integer >= 1: Newton iterations per step.
+
+``[output]``
+    ``file = "ngrve-run.h5"``
+        Non-empty path of the HDF5 history.
+
+Every invalid value raises :class:`~ngrve.errors.ConfigError` whose ``key`` is the dotted key
+(e.g. ``geometry.pillar_radius``) and whose one-line message states the allowed values or range.
+"""
+
+import math
+import os
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import Field, asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, get_origin
+
+from ngrve.errors import ConfigError
+
+__all__ = [
+    "COHESIVE_PRESETS",
+    "CohesiveConfig",
+    "CohesivePreset",
+    "Config",
+    "GeometryConfig",
+    "LoadingConfig",
+    "MaterialConfig",
+    "MeshConfig",
+    "OutputConfig",
+    "SolverConfig",
+    "load_config",
+]
+
+Scalar = str | bool | int | float
+
+Model = Literal["lattice", "probe"]
+Cell = Literal["wedge", "triangle", "periodic", "axisym"]
+SpacingIs = Literal["gap", "pitch"]
+ProbeSymmetry = Literal["axisym", "quarter"]
+Surface = Literal["flat", "pillars"]
+PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
+Law = Literal["bilinear", "exponential"]
+Activation = Literal["contact", "always"]
+Method = Literal["displacement", "arclength", "dynamic"]
+Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
+
+
+class CohesivePreset(NamedTuple):
+    """Parameters of a preset cohesive law."""
+
+    work: float  # N/mm
+    strength: float  # MPa
+    stiffness: float  # N/mm^3
+
+
+COHESIVE_PRESETS: Final[Mapping[str, CohesivePreset]] = {
+    "czm1": CohesivePreset(work=3.0e-4, strength=1.33e-2, stiffness=1.0),
+    "czm2": CohesivePreset(work=3.0e-4, strength=6.50e-3, stiffness=0.5),
+    "czm3": CohesivePreset(work=3.0e-4, strength=2.60e-2, stiffness=5.0),
+    "czm4": CohesivePreset(work=3.0e-4, strength=2.00e-2, stiffness=2.0),
+}
+"""The paper's cohesive laws (Kern, Long, Rentschler 2018, Fig. 3), stiffness in N/mm^3."""
+
+_PRESET_RTOL: Final = 1e-12
+
+
+@dataclass(frozen=True)
+class _Bounds:
+    """Allowed range of a numeric field: low < x (or low <= x), optionally x < high."""
+
+    low: float
+    low_inclusive: bool
+    high: float | None
+    unit: str
+
+    def admits(self, value: float) -> bool:
+        above = value >= self.low if self.low_inclusive else value > self.low
+        return above and (self.high is None or value < self.high)
+
+    def __str__(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        if self.high is None:
+            return f"{'>=' if self.low_inclusive else '>'} {self.low:g}{unit}"
+        return f"in {'[' if self.low_inclusive else '('}{self.low:g}, {self.high:g}){unit}"
+
+
+def _above(low: float, unit: str = "", *, below: float | None = None) -> dict[str, _Bounds]:
+    """Field metadata for a number > low (and < below)."""
+    return {"bounds": _Bounds(low, False, below, unit)}
+
+
+def _at_least(low: float, unit: str = "", *, below: float | None = None) -> dict[str, _Bounds]:
+    """Field metadata for a number >= low (and < below)."""
+    return {"bounds": _Bounds(low, True, below, unit)}
+
+
+def _choice(key: str, value: object, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        name = key.rpartition(".")[2]
+        raise ConfigError(key, f"unknown {name} {value!r} (allowed: {', '.join(allowed)})")
+    return str(value)
+
+
+def _coerce(key: str, spec: Field[Any], value: object) -> Any:
+    """Checks value against the type and range of a field; returns it converted (int -> float)."""
+    kind = spec.type
+    if get_origin(kind) is Literal:
+        return _choice(key, value, get_args(kind))
+    if kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, f"must be a string, got {value!r}")
+        return value
+    bounds: _Bounds = spec.metadata["bounds"]
+    number: float | int
+    if kind is float:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise ConfigError(key, f"must be a finite number {bounds}, got {value!r}")
+        number = float(value)
+    elif kind is int:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not float(value).is_integer()
+        ):
+            raise ConfigError(key, f"must be an integer {bounds}, got {value!r}")
+        number = int(value)
+    else:
+        raise TypeError(f"{key}: unsupported field type {kind!r}")
+    if not bounds.admits(number):
+        raise ConfigError(key, f"must be {bounds}, got {value!r}")
+    return number
+
+
+@dataclass(frozen=True)
+class _Section:
+    """One table of the config; construction checks types and ranges of every field."""
+
+    TABLE: ClassVar[str]
+
+    def __post_init__(self) -> None:
+        for spec in fields(self):
+            value = _coerce(self._key(spec.name), spec, getattr(self, spec.name))
+            object.__setattr__(self, spec.name, value)
+        self._check()
+
+    def _check(self) -> None:
+        """Checks that relate several fields (none by default)."""
+
+    @classmethod
+    def _key(cls, name: str) -> str:
+        return f"{cls.TABLE}.{name}"
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> Self:
+        """The section from a raw TOML table; rejects unknown keys."""
+        _check_keys(cls, table)
+        return cls(**table)
+
+
+def _check_keys(section: type[_Section], table: Mapping[str, Any]) -> None:
+    allowed = [spec.name for spec in fields(section)]
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(section._key(key), f"unknown key (allowed: {', '.join(allowed)})")
+
+
+@dataclass(frozen=True)
+class GeometryConfig(_Section):
+    """Shape of the model; see the module docstring for every key."""
+
+    TABLE: ClassVar[str] = "geometry"
+
+    model: Model = "lattice"
+    cell: Cell = "wedge"
+    pillar_radius: float = field(default=0.070, metadata=_above(0, "mm"))
+    pillar_height: float = field(default=0.070, metadata=_above(0, "mm"))
+    spacing: float = field(default=0.256, metadata=_above(0, "mm"))
+    spacing_is: SpacingIs = "gap"
+    substrate_thickness: float = field(default=0.6, metadata=_above(0, "mm"))
+    probe_radius: float = field(default=5.0, metadata=_above(0, "mm"))
+    probe_height: float = field(default=5.0, metadata=_above(0, "mm"))
+    probe_symmetry: ProbeSymmetry = "axisym"
+    surface: Surface = "flat"
+
+    @property
+    def pitch(self) -> float:
+        """Centre-to-centre distance of neighbouring pillars (mm)."""
+        return self.spacing + 2 * self.pillar_radius if self.spacing_is == "gap" else self.spacing
+
+    @property
+    def cell_area(self) -> float:
+        """Hexagonal cell area per pillar, sqrt(3)/2 pitch^2 (mm^2)."""
+        return math.sqrt(3) / 2 * self.pitch**2
+
+    @property
+    def dim(self) -> int:
+        """Spatial dimension of the mesh: 2 for axisymmetric models, else 3."""
+        axisym = (self.model == "lattice" and self.cell == "axisym") or (
+            self.model == "probe" and self.probe_symmetry == "axisym"
+        )
+        return 2 if axisym else 3
+
+    def _check(self) -> None:
+        radius, pitch = self.pillar_radius, self.pitch
+        lattice = self.model == "lattice"
+        if pitch <= 2 * radius:
+            raise ConfigError(
+                self._key("spacing"),
+                f"pitch {pitch:g} mm must exceed 2 x pillar_radius = {2 * radius:g} mm "
+                f"(overlapping pillars; spacing_is = {self.spacing_is!r})",
+            )
+        if lattice and self.cell == "periodic" and pitch <= 4 * radius / math.sqrt(3):
+            raise ConfigError(
+                self._key("spacing"),
+                f"pitch {pitch:g} mm must exceed 4 x pillar_radius / sqrt(3) = "
+                f"{4 * radius / math.sqrt(3):g} mm for cell = 'periodic' (the pillar must fit "
+                f"inside the rhombic cell; spacing_is = {self.spacing_is!r})",
+            )
+        if lattice and self.substrate_thickness <= self.pillar_height:
+            raise ConfigError(
+                self._key("substrate_thickness"),
+                f"must exceed pillar_height = {self.pillar_height:g} mm, "
+                f"got {self.substrate_thickness!r}",
+            )
+        if self.probe_height > self.probe_radius:
+            raise ConfigError(
+                self._key("probe_height"),
+                f"must not exceed probe_radius = {self.probe_radius:g} mm "
+                f"(0 < probe_height <= probe_radius), got {self.probe_height!r}",
+            )
+
+
+@dataclass(frozen=True)
+class MaterialConfig(_Section):
+    """Incompressible neo-Hookean substrate."""
+
+    TABLE: ClassVar[str] = "material"
+
+    shear_modulus: float = field(default=0.005, metadata=_above(0, "MPa"))
+    density: float = field(default=1.02e-6, metadata=_at_least(0, "kg/mm^3"))
+
+    @property
+    def E_star(self) -> float:
+        """Plane-strain modulus E/(1 - nu^2) = 4 mu for nu = 0.5 (MPa)."""
+        return 4 * self.shear_modulus
+
+
+@dataclass(frozen=True)
+class CohesiveConfig(_Section):
+    """Traction-separation law. With a preset, construct it by :meth:`from_preset`."""
+
+    TABLE: ClassVar[str] = "cohesive"
+
+    preset: PresetName = "czm3"
+    law: Law = "bilinear"
+    work: float = field(default=COHESIVE_PRESETS["czm3"].work, metadata=_above(0, "N/mm"))
+    strength: float = field(default=COHESIVE_PRESETS["czm3"].strength, metadata=_above(0, "MPa"))
+    stiffness: float = field(
+        default=COHESIVE_PRESETS["czm3"].stiffness, metadata=_above(0, "N/mm^3")
+    )
+    activation: Activation = "contact"
+    smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
+
+    @classmethod
+    def from_preset(cls, preset: str = "czm3", **values: Any) -> Self:
+        """The preset's work, strength and stiffness, and the other fields from ``values``.
+
+        With a preset, ``values`` may repeat work, strength or stiffness only with the preset's
+        values; with ``preset="none"`` they are free (and default to czm3's).
+        """
+        _choice(cls._key("preset"), preset, get_args(PresetName))
+        table = COHESIVE_PRESETS[preset]._asdict() if preset != "none" else {}
+        return cls(**{"preset": preset, **table, **values})
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> Self:
+        _check_keys(cls, table)
+        return cls.from_preset(**table)
+
+    @property
+    def delta0(self) -> float:
+        """Opening at peak traction, strength/stiffness (mm)."""
+        return self.strength / self.stiffness
+
+    @property
+    def deltaf(self) -> float:
+        """Opening at full separation of the bilinear law, 2 work/strength (mm)."""
+        return 2 * self.work / self.strength
+
+    def cohesive_zone_length(self, E_star: float) -> float:
+        """Cohesive-zone length E* w / sigma^2 (mm) for a plane-strain modulus E_star (MPa)."""
+        return E_star * self.work / self.strength**2
+
+    def _check(self) -> None:
+        if self.preset != "none":
+            preset = COHESIVE_PRESETS[self.preset]
+            for spec in fields(self):
+                if spec.name not in CohesivePreset._fields:
+                    continue
+                expected = getattr(preset, spec.name)
+                if not math.isclose(getattr(self, spec.name), expected, rel_tol=_PRESET_RTOL):
+                    raise ConfigError(
+                        self._key(spec.name),
+                        f"conflicts with preset {self.preset!r} "
+                        f"({expected:g} {spec.metadata['bounds'].unit}); "
+                        'set cohesive.preset = "none" to give your own values',
+                    )
+                object.__setattr__(self, spec.name, expected)  # the table's exact value
+        if self.law == "bilinear" and self.delta0 >= self.deltaf:
+            raise ConfigError(
+                self._key("stiffness"),
+                f"must exceed strength**2/(2*work) = {self.strength**2 / (2 * self.work):.6g} "
+                f"N/mm^3 for the bilinear law (got {self.stiffness!r}: delta0 = "
+                f"{self.delta0:.6g} mm >= deltaf = {self.deltaf:.6g} mm)",
+            )
+
+
+@dataclass(frozen=True)
+class MeshConfig(_Section):
+    """Mesh resolution and element order."""
+
+    TABLE: ClassVar[str] = "mesh"
+
+    elements_per_radius: float = field(default=10.0, metadata=_above(0))
+    elements_in_cohesive_zone: float = field(default=0.0, metadata=_at_least(0))
+    order: int = field(default=2, metadata=_at_least(2))
+    grading: float = field(default=0.3, metadata=_above(0, below=1))
+    max_size: float = field(default=0.0, metadata=_at_least(0, "mm"))
+    contact_radius: float = field(default=0.0, metadata=_at_least(0, "mm"))
+
+    def rim_size(
+        self, geometry: GeometryConfig, material: MaterialConfig, cohesive: CohesiveConfig
+    ) -> float:
+        """Element size at the pillar rim (lattice) or in the contact zone (probe), in mm.
+
+        cohesive-zone length / elements_in_cohesive_zone if that is > 0, else
+        pillar_radius / elements_per_radius.
+        """
+        if self.elements_in_cohesive_zone > 0:
+            length = cohesive.cohesive_zone_length(material.E_star)
+            return length / self.elements_in_cohesive_zone
+        return geometry.pillar_radius / self.elements_per_radius
+
+
+@dataclass(frozen=True)
+class LoadingConfig(_Section):
+    """Loading protocol: approach, compression to preload or indentation, retraction."""
+
+    TABLE: ClassVar[str] = "loading"
+
+    initial_gap: float = field(default=0.071, metadata=_at_least(0, "mm"))
+    preload: float = field(default=1.2e-4, metadata=_at_least(0, "N"))
+    indentation: float = field(default=0.0, metadata=_at_least(0, "mm"))
+    max_step: float = field(default=0.002, metadata=_above(0, "mm"))
+
+    def _check(self) -> None:
+        if self.preload == 0 and self.indentation == 0:
+            raise ConfigError(
+                self._key("preload"),
+                "must be > 0 N unless indentation > 0 mm (both are 0: nothing controls the "
+                "compression)",
+            )
+
+
+@dataclass(frozen=True)
+class SolverConfig(_Section):
+    """Path following and linear algebra."""
+
+    TABLE: ClassVar[str] = "solver"
+
+    method: Method = "arclength"
+    inverse: Inverse = "auto"
+    threads: int = field(default=0, metadata=_at_least(0))
+    newton_tol: float = field(default=1e-8, metadata=_above(0))
+    max_newton: int = field(default=30, metadata=_at_least(1))
+
+
+@dataclass(frozen=True)
+class OutputConfig(_Section):
+    """Where the run writes its history."""
+
+    TABLE: ClassVar[str] = "output"
+
+    file: str = "ngrve-run.h5"
+
+    def _check(self) -> None:
+        if not self.file.strip():
+            raise ConfigError(self._key("file"), "must be a non-empty file name")
+
+
+_SECTIONS: Final[dict[str, type[_Section]]] = {
+    section.TABLE: section
+    for section in (
+        GeometryConfig,
+        MaterialConfig,
+        CohesiveConfig,
+        MeshConfig,
+        LoadingConfig,
+        SolverConfig,
+        OutputConfig,
+    )
+}
+
+
+@dataclass(frozen=True)
+class Config:
+    """A complete, validated run configuration; field names are the TOML table names."""
+
+    geometry: GeometryConfig = field(default_factory=GeometryConfig)
+    material: MaterialConfig = field(default_factory=MaterialConfig)
+    cohesive: CohesiveConfig = field(default_factory=CohesiveConfig)
+    mesh: MeshConfig = field(default_factory=MeshConfig)
+    loading: LoadingConfig = field(default_factory=LoadingConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+
+    @property
+    def E_star(self) -> float:
+        """Plane-strain modulus of the substrate (MPa)."""
+        return self.material.E_star
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> Self:
+        """The config from raw tables (as read from TOML); missing tables and keys take defaults."""
+        for name, table in raw.items():
+            if name not in _SECTIONS:
+                raise ConfigError(name, f"unknown table (allowed: {', '.join(_SECTIONS)})")
+            if not isinstance(table, Mapping):
+                raise _not_a_table(name, table)
+        return cls(**{name: kind.from_table(raw.get(name, {})) for name, kind in _SECTIONS.items()})
+
+    @classmethod
+    def from_toml(cls, text: str) -> Self:
+        """The config from TOML text; a syntax error raises ConfigError with key ``<toml>``."""
+        return cls.from_dict(_parse_toml(text, "<toml>"))
+
+    @classmethod
+    def from_flat(cls, flat: Mapping[str, Any]) -> Self:
+        """The inverse of :meth:`as_flat`."""
+        return cls.from_dict(_merged({}, flat))
+
+    def to_dict(self) -> dict[str, dict[str, Scalar]]:
+        return asdict(self)
+
+    def to_toml(self) -> str:
+        """The resolved config, every key, one table per concern, units as comments."""
+        units = {
+            section._key(spec.name): spec.metadata["bounds"].unit
+            for section in _SECTIONS.values()
+            for spec in fields(section)
+            if "bounds" in spec.metadata
+        }
+        return _dump_toml(self.to_dict(), units)
+
+    def as_flat(self) -> dict[str, Scalar]:
+        """Values by dotted key, e.g. ``{"geometry.cell": "wedge", ...}``."""
+        return {
+            f"{name}.{key}": value
+            for name, table in self.to_dict().items()
+            for key, value in table.items()
+        }
+
+    def replace(self, **changes: Any) -> Self:
+        """A validated copy with values changed by dotted key.
+
+        ``config.replace(**{"geometry.cell": "triangle"})``. Changing ``cohesive.preset`` to a
+        preset also takes that preset's work, strength and stiffness unless they are changed too.
+        """
+        return self.from_dict(_merged(self.to_dict(), changes))
+
+
+def load_config(
+    path: str | os.PathLike[str] | None = None, overrides: Sequence[str] = ()
+) -> Config:
+    """The config from a TOML file (``None``: defaults), changed by ``"table.key=value"`` overrides.
+
+    An override's value is read as a TOML value if it is one (``6``, ``1e-3``, ``true``,
+    ``"text"``) and as a bare string otherwise (``geometry.cell=triangle``); later overrides win.
+    Overrides apply to the file's raw tables with the rules of :meth:`Config.replace`.
+    """
+    raw = {} if path is None else _read_toml(path)
+    changes = dict(_parse_override(item) for item in overrides)
+    return Config.from_dict(_merged(raw, changes))
+
+
+def _not_a_table(name: str, value: object) -> ConfigError:
+    return ConfigError(name, f"must be a table, got {value!r}")
+
+
+def _merged(raw: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of raw tables with dotted-key changes applied.
+
+    A change of ``cohesive.preset`` to a preset drops the raw work, strength and stiffness (the
+    new preset sets them) unless the changes give them too.
+    """
+    merged = {
+        name: dict(table) if isinstance(table, Mapping) else table for name, table in raw.items()
+    }
+    cohesive = merged.get("cohesive")
+    if isinstance(cohesive, dict) and changes.get("cohesive.preset", "none") != "none":
+        for name in CohesivePreset._fields:
+            if f"cohesive.{name}" not in changes:
+                cohesive.pop(name, None)
+    for key, value in changes.items():
+        table_name, dot, name = key.partition(".")
+        if not (table_name and dot and name):
+            raise ConfigError(key, "expected a dotted key 'table.key'")
+        table = merged.setdefault(table_name, {})
+        if not isinstance(table, dict):
+            raise _not_a_table(table_name, table)
+        table[name] = value
+    return merged
+
+
+def _parse_override(item: str) -> tuple[str, Any]:
+    key, equals, text = item.partition("=")
+    key = key.strip()
+    table, dot, name = key.partition(".")
+    if not (equals and table and dot and name):
+        raise ConfigError("--set", f"expected table.key=value, got {item!r}")
+    text = text.strip()
+    try:
+        return key, tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, text
+
+
+def _read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    source = os.fspath(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigError(source, error.strerror or str(error)) from error
+    except UnicodeDecodeError as error:
+        reason = f"not UTF-8 text ({error.reason} at byte {error.start})"
+        raise ConfigError(source, reason) from error
+    return _parse_toml(text, source)
+
+
+def _parse_toml(text: str, source: str) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(source, str(error)) from error
+
+
+_BARE_KEY: Final = re.compile(r"[A-Za-z0-9_-]+")
+_ESCAPES: Final = {
+    '"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"
+}
+
+
+def _toml_string(text: str) -> str:
+    def escape(char: str) -> str:
+        if char in _ESCAPES:
+            return _ESCAPES[char]
+        return f"\\u{ord(char):04x}" if char < " " or char == "\x7f" else char
+
+    return '"' + "".join(escape(char) for char in text) + '"'
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else _toml_string(key)
+
+
+def _toml_value(value: Scalar | Sequence[Scalar]) -> str:
+    # bool before int: bool is a subclass of int.
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)  # shortest exact round trip; "inf" and "nan" are TOML too
+    if isinstance(value, str):
+        return _toml_string(value)
+    return "[" + ", ".join(_toml_value(item) for item in value) + "]"
+
+
+def _dump_toml(
+    tables: Mapping[str, Mapping[str, Scalar | Sequence[Scalar]]], comments: Mapping[str, str]
+) -> str:
+    """TOML text of tables of scalars (and lists of scalars); ``comments`` by dotted key."""
+    blocks = []
+    for name, table in tables.items():
+        lines = [f"[{_toml_key(name)}]"]
+        for key, value in table.items():
+            comment = comments.get(f"{name}.{key}")
+            line = f"{_toml_key(key)} = {_toml_value(value)}"
+            lines.append(f"{line}  # {comment}" if comment else line)
+        blocks.append("\n".join(lines) + "\n")
+    return "\n".join(blocks)

@@ -1,0 +1,101 @@
+"""From a :class:`~ngrve.config.Config` to a meshed geometry with its statistics.
+
+Element size at the rim (lattice) or in the contact zone (probe): h = pillar_radius /
+elements_per_radius, or h = l / elements_in_cohesive_zone with the cohesive-zone length
+l = E* w / sigma^2 (SPEC "Mesh measure"). The probe's refined contact zone has the radius
+``mesh.contact_radius`` or, if that is 0, 1.25 max(a_Hertz, a_JKR0) capped at 0.8 x the grip
+radius, with the Hertz radius a = sqrt(R d) at the indentation d (or d = (3 F / (4 E* R^1/2))^(2/3)
+at the preload F) and the JKR zero-load radius a0 = (9 pi w R^2 / (2 E*))^(1/3).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import ngsolve as ng
+
+from geometry import CellGeometry, lattice_cell
+from geometry.probe import ProbeGeometry, probe
+from geometry.stats import MeshStatistics, mesh_statistics
+
+from .config import Config
+from .errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class MeshedModel:
+    """A built geometry, its NGSolve mesh (curved to ``curve_order``) and its statistics."""
+
+    geometry: CellGeometry | ProbeGeometry
+    mesh: ng.Mesh
+    statistics: MeshStatistics
+    rim_size: float       # mm, requested element size at the rim / in the contact zone
+    build_seconds: float  # wall time of geometry + meshing + curving
+
+    @property
+    def refined_regions(self) -> tuple[str, str]:
+        if isinstance(self.geometry, ProbeGeometry):
+            return "interface_contact", "interface_outer"
+        return "interface_pillar", "interface_backing"
+
+
+def auto_contact_radius(config: Config) -> float:
+    """Radius of the probe's refined contact zone (mm); see the module docstring."""
+    g, load = config.geometry, config.loading
+    R, E_star = g.probe_radius, config.E_star
+    if load.indentation > 0:
+        depth = load.indentation
+    else:
+        depth = (3 * load.preload / (4 * E_star * math.sqrt(R))) ** (2 / 3)
+    a_hertz = math.sqrt(R * depth)
+    a_jkr = (9 * math.pi * config.cohesive.work * R**2 / (2 * E_star)) ** (1 / 3)
+    grip_radius = math.sqrt(g.probe_height * (2 * R - g.probe_height))
+    return min(1.25 * max(a_hertz, a_jkr), 0.8 * grip_radius)
+
+
+def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
+    """The OCC geometry of ``config`` (not yet meshed)."""
+    g, m = config.geometry, config.mesh
+    h = m.rim_size(g, config.material, config.cohesive)
+    if g.model == "lattice":
+        return lattice_cell(g.cell, g.pillar_radius, g.pitch, g.substrate_thickness, h,
+                            max_size=m.max_size, grading=m.grading)
+    if g.surface != "flat":
+        raise ConfigError("geometry.surface", "'pillars' is not available for the probe model yet "
+                          "(allowed now: flat)")
+    rho = m.contact_radius or auto_contact_radius(config)
+    return probe(g.probe_symmetry, g.probe_radius, g.probe_height, rho, h,
+                 max_size=m.max_size, grading=m.grading)
+
+
+def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
+    """Build and mesh the geometry of ``config``; curve the mesh to the displacement order."""
+    start = time.perf_counter()
+    geometry = build_geometry(config)
+    mesh = ng.Mesh(geometry.generate_mesh())
+    mesh.Curve(curve_order or config.mesh.order)
+    seconds = time.perf_counter() - start
+    h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
+    if isinstance(geometry, ProbeGeometry):
+        stats = mesh_statistics(mesh, geometry.contact_radius, "interface_contact", "interface_outer")
+    else:
+        stats = mesh_statistics(mesh, geometry.pillar_radius)
+    log.info("mesh %s: %d elements, %.2f elements along the radius, %.3f s",
+             getattr(geometry, "kind", "probe"), stats.elements, stats.elements_along_radius, seconds)
+    return MeshedModel(geometry, mesh, stats, h, seconds)
+
+
+def write_mesh(mesh: ng.Mesh, path: str) -> str:
+    """Write ``mesh`` as ParaView VTK (``.vtu``) or Netgen (``.vol``, ``.vol.gz``); return the path."""
+    if path.endswith(".vtu"):
+        ng.VTKOutput(mesh, coefs=[], names=[], filename=path[: -len(".vtu")], subdivision=0).Do()
+        return path
+    if path.endswith(".vol") or path.endswith(".vol.gz"):
+        mesh.ngmesh.Save(path)
+        return path
+    raise ValueError(f"output: unknown mesh format of {path!r} (allowed: .vtu, .vol, .vol.gz)")

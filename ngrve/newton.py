@@ -1,0 +1,157 @@
+"""Damped Newton for stationary points of an NGSolve energy form (``Variation``).
+
+Given the residual R(U) = dPi/dU and its tangent K(U) = d^2 Pi/dU^2 assembled by NGSolve, each
+iteration solves K dU = -R on the free DOFs and takes U <- U + alpha dU, with alpha halved from 1
+until the merit m(U) = max_i |w_i R_i| (w_i = 1 / scale of DOF i: force scale for displacement
+rows, volume scale for constraint rows) drops (backtracking on the residual, valid for saddle
+points too). Converged when m <= tol. The solver returns a :class:`NewtonResult`; it never prints.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+INVERSES = ("sparsecholesky", "pardiso", "umfpack")
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    converged: bool
+    iterations: int
+    residual: float        # final merit, scaled (dimensionless, compared with tol)
+    reason: str            # "converged" | "max_iterations" | "line_search" | "not_finite" | "singular"
+    factorizations: int
+
+
+class DirectSolver:
+    """Factorises tangents with the first direct solver that gives a finite, accurate solve.
+
+    ``inverse="auto"`` tries sparsecholesky (fastest on the symmetric indefinite Taylor-Hood
+    tangents when it works; being an LDL^T without pivoting it can meet a zero pivot), then
+    pardiso (needs the ``fast`` extra, mkl), then umfpack, and keeps the first that succeeds.
+    A solve counts as failed when it raises, gives non-finite values, or leaves a relative
+    linear residual above ``check_tol``.
+    """
+
+    def __init__(self, inverse: str = "auto", check_tol: float = 1e-6):
+        if inverse != "auto" and inverse not in INVERSES:
+            raise ValueError(f"inverse: unknown {inverse!r} (allowed: auto, {', '.join(INVERSES)})")
+        self.candidates = list(INVERSES) if inverse == "auto" else [inverse]
+        self.check_tol = check_tol
+        self.factorizations = 0
+
+    @property
+    def name(self) -> str:
+        return self.candidates[0]
+
+    def solve(self, mat, freedofs, rhs, out) -> bool:
+        """out <- K^-1 rhs on the free DOFs; False if every candidate failed."""
+        free = np.array(list(freedofs), dtype=bool)
+        check = rhs.CreateVector()
+        while self.candidates:
+            name = self.candidates[0]
+            try:
+                inv = mat.Inverse(freedofs, inverse=name)
+                self.factorizations += 1
+                out.data = inv * rhs
+                x = out.FV().NumPy()
+                if np.all(np.isfinite(x)):
+                    check.data = mat * out - rhs
+                    c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
+                    if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
+                        return True
+                log.info("direct solver %s gave an inaccurate solve; trying the next", name)
+            except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
+                log.info("direct solver %s failed (%s); trying the next", name, exc)
+            if len(self.candidates) == 1:
+                return False
+            self.candidates.pop(0)
+        return False
+
+
+def dof_weights(space, scales: dict[int, float]) -> np.ndarray:
+    """Per-DOF weights 1 / scale for the components of a compound space."""
+    w = np.ones(space.ndof)
+    for comp, scale in scales.items():
+        r = space.Range(comp)
+        w[r.start:r.stop] = 1.0 / scale
+    return w
+
+
+def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_iterations: int = 30,
+          linear: DirectSolver | None = None, min_alpha: float = 1.0 / 64,
+          callback: Callable[[int, float, float], None] | None = None) -> NewtonResult:
+    """Damped Newton on ``form`` (a BilinearForm holding a ``Variation``) from ``gfu``.
+
+    ``weights`` scales the residual rows (see :func:`dof_weights`); ``linear`` is kept by the
+    caller across solves so that its choice of direct solver sticks; ``callback(it, merit,
+    alpha)`` is called after every iteration.
+    """
+    linear = linear or DirectSolver()
+    start = linear.factorizations
+    free = np.array(list(freedofs), dtype=bool)
+    res = gfu.vec.CreateVector()
+    du = gfu.vec.CreateVector()
+    u0 = gfu.vec.CreateVector()
+
+    def merit() -> float:
+        form.Apply(gfu.vec, res)
+        r = res.FV().NumPy()
+        m = float(np.max(np.abs(weights[free] * r[free]))) if free.any() else 0.0
+        return m if math.isfinite(m) else math.inf
+
+    m = merit()
+    for it in range(max_iterations + 1):
+        if m <= tol:
+            return NewtonResult(True, it, m, "converged", linear.factorizations - start)
+        if it == max_iterations:
+            break
+        if not math.isfinite(m):
+            return NewtonResult(False, it, m, "not_finite", linear.factorizations - start)
+        form.AssembleLinearization(gfu.vec)
+        if not linear.solve(form.mat, freedofs, res, du):
+            return NewtonResult(False, it, m, "singular", linear.factorizations - start)
+        u0.data = gfu.vec
+        alpha = 1.0
+        while True:
+            gfu.vec.data = u0 - alpha * du
+            m_new = merit()
+            if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m:
+                break
+            alpha *= 0.5
+            if alpha < min_alpha:
+                gfu.vec.data = u0
+                return NewtonResult(False, it + 1, m, "line_search", linear.factorizations - start)
+        m = m_new
+        log.debug("newton it %d merit %.3e alpha %.3g", it + 1, m, alpha)
+        if callback is not None:
+            callback(it + 1, m, alpha)
+    return NewtonResult(False, max_iterations, m, "max_iterations", linear.factorizations - start)
+
+
+def predict(form, gfu, freedofs, increment, linear: DirectSolver | None = None) -> bool:
+    """Tangent predictor for a change of Dirichlet data.
+
+    ``increment`` holds the prescribed change on the Dirichlet DOFs (zero on the free DOFs).
+    With K and R at the current state, the free DOFs move by -K_ff^-1 (R_f + K_fd increment_d),
+    so the first Newton iterate of the new load step starts on the tangent of the path instead
+    of with the whole change concentrated in the elements next to the loaded boundary.
+    Returns False if the tangent could not be factorised (the state is then unchanged).
+    """
+    linear = linear or DirectSolver()
+    res = gfu.vec.CreateVector()
+    du = gfu.vec.CreateVector()
+    form.AssembleLinearization(gfu.vec)
+    form.Apply(gfu.vec, res)
+    res.data += form.mat * increment
+    if not linear.solve(form.mat, freedofs, res, du):
+        return False
+    gfu.vec.data += increment - du
+    return True

@@ -1,0 +1,21 @@
+"""Threads of NGSolve's task manager: workers x threads must not exceed the cores."""
+
+from __future__ import annotations
+
+import os
+
+import ngsolve as ng
+
+
+def cores() -> int:
+    """Cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def task_manager(threads: int = 0):
+    """``ngsolve.TaskManager`` with ``threads`` threads (0 = all cores); use as a context."""
+    ng.SetNumThreads(threads or cores())
+    return ng.TaskManager()

@@ -1,0 +1,73 @@
+"""The ``ngrve`` command line: bad input is one line naming the key, exit 2, no traceback, no
+meshing; ``ngrve mesh`` builds and writes a mesh."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+def ngrve(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ngrve", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+BAD_INPUT = [
+    (["--set", "geometry.colour=red"], "geometry.colour", "allowed"),
+    (["--set", "foo.bar=1"], "foo", "allowed"),
+    (["--set", "geometry.pillar_radius=abc"], "geometry.pillar_radius", "> 0"),
+    (["--set", "mesh.order=true"], "mesh.order", ">= 2"),
+    (["--set", "geometry.pillar_height=-0.07"], "geometry.pillar_height", "> 0"),
+    (["--set", "geometry.spacing=0.128", "--set", "geometry.spacing_is=pitch"], "geometry.spacing",
+     "2 x pillar_radius"),
+    (["--set", "geometry.substrate_thickness=0.05"], "geometry.substrate_thickness",
+     "pillar_height"),
+    (["--set", "cohesive.preset=none", "--set", "cohesive.stiffness=0.01"], "cohesive.stiffness",
+     "must exceed strength**2/(2*work)"),
+    (["--set", "cohesive.preset=czm9"], "cohesive.preset", "czm1"),
+    (["--set", "cohesive.strength=0.02"], "cohesive.strength", "preset"),
+    (["--set", "geometry.cell=hexagon"], "geometry.cell", "wedge"),
+    (["--set", "nonsense"], "--set", "table.key=value"),
+]
+
+
+@pytest.mark.parametrize("command", ["mesh", "run"])
+@pytest.mark.parametrize("args, key, allowed", BAD_INPUT)
+def test_bad_input_is_one_line(tmp_path, command, args, key, allowed):
+    out = tmp_path / "out.h5"
+    result = ngrve(command, *args, *(["-o", str(out)] if command == "run" else []))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(f"ngrve: error: {key}")
+    assert allowed in lines[0]
+    assert "Traceback" not in result.stderr
+    assert result.stdout == ""  # failed before any meshing
+    assert not out.exists()
+
+
+def test_bad_config_file(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[geometry\ncell = 'wedge'\n")
+    result = ngrve("mesh", str(cfg))
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert str(cfg) in result.stderr
+    missing = ngrve("mesh", str(tmp_path / "missing.toml"))
+    assert missing.returncode == 2 and "missing.toml" in missing.stderr
+
+
+def test_mesh_command_writes_vtu(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[geometry]\ncell = "triangle"\n[mesh]\nelements_per_radius = 6\n')
+    result = ngrve("mesh", str(cfg), "-o", str(tmp_path / "m.vtu"))
+    assert result.returncode == 0, result.stderr
+    assert "lattice/triangle" in result.stdout
+    assert (tmp_path / "m.vtu").stat().st_size > 1000
+    along = [line for line in result.stdout.splitlines() if line.startswith("along pillar radius")]
+    assert 0.85 * 6 <= float(along[0].split()[-2]) <= 1.2 * 6
+
+
+def test_help_lists_commands():
+    result = ngrve("--help")
+    assert result.returncode == 0
+    assert "mesh" in result.stdout and "run" in result.stdout

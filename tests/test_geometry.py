@@ -1,0 +1,169 @@
+"""Geometry builders: exact cell areas and volumes, named shapes, the requested rim resolution,
+periodic identification, and the probe cap."""
+
+import math
+
+import ngsolve as ng
+import numpy as np
+import pytest
+
+from geometry import CELL_KINDS, hexagonal_cell_area, lattice_cell, pillar_array, plane_cell
+from geometry.lattice import axisym_cell_radius, min_periodic_pitch
+from geometry.probe import probe
+from geometry.stats import mesh_statistics
+
+R_PILLAR = 0.070
+PITCHES = (0.268, 0.396, 0.652)  # SPEC: s + 2r for s = 0.128, 0.256, 0.512 mm
+FRACTIONS = {"wedge": 1 / 12, "triangle": 1 / 2, "periodic": 1.0, "axisym": 1.0}
+
+
+@pytest.mark.parametrize("kind", CELL_KINDS)
+@pytest.mark.parametrize("pitch", PITCHES)
+def test_plane_cell_area_and_normals(kind, pitch):
+    cell = plane_cell(kind, pitch)
+    assert cell.fraction == pytest.approx(FRACTIONS[kind], rel=1e-15)
+    assert cell.area == pytest.approx(FRACTIONS[kind] * math.sqrt(3) / 2 * pitch**2, rel=1e-14)
+    if kind == "axisym":
+        assert math.pi * axisym_cell_radius(pitch) ** 2 == pytest.approx(cell.area, rel=1e-14)
+        return
+    assert cell.polygon_area == pytest.approx(cell.area, rel=1e-12)
+    centroid = np.mean(cell.vertices, axis=0)
+    for k, n in enumerate(cell.side_normals):
+        assert math.hypot(*n) == pytest.approx(1.0, rel=1e-14)
+        mid = 0.5 * (np.array(cell.vertices[k]) + np.array(cell.vertices[(k + 1) % len(cell.vertices)]))
+        assert np.dot(mid - centroid, n) > 0  # outward
+    # the pillar sectors add up to the pillars the cell holds
+    assert sum(s.angle for s in cell.sectors) / (2 * math.pi) == pytest.approx(cell.fraction, rel=1e-14)
+
+
+def _boundary_measure(mesh, names):
+    """Area of the named faces; axisymmetric meshes integrate 2 pi r along the edges."""
+    weight = 2 * math.pi * ng.x if mesh.dim == 2 else 1.0
+    return ng.Integrate(weight, mesh, ng.BND, definedon=mesh.Boundaries(names))
+
+
+def _volume(mesh):
+    weight = 2 * math.pi * ng.x if mesh.dim == 2 else 1.0
+    return ng.Integrate(weight, mesh)
+
+
+EXPECTED_NAMES = {
+    "wedge": {"interface_pillar", "interface_backing", "grip", "symmetry_0", "symmetry_1", "symmetry_2"},
+    "triangle": {"interface_pillar", "interface_backing", "grip", "symmetry_0", "symmetry_1", "symmetry_2"},
+    "periodic": {"interface_pillar", "interface_backing", "grip", "periodic_1_minus", "periodic_1_plus",
+                 "periodic_2_minus", "periodic_2_plus"},
+    "axisym": {"interface_pillar", "interface_backing", "grip", "symmetry_0", "axis"},
+}
+
+
+@pytest.mark.parametrize("kind", CELL_KINDS)
+@pytest.mark.parametrize("pitch", PITCHES)
+@pytest.mark.parametrize("n", (6, 10))
+def test_lattice_cell_mesh(kind, pitch, n):
+    thickness = 0.6
+    cell = lattice_cell(kind, R_PILLAR, pitch, thickness, R_PILLAR / n)
+    mesh = ng.Mesh(cell.generate_mesh())
+    mesh.Curve(2)
+    assert set(mesh.GetBoundaries()) == EXPECTED_NAMES[kind]
+    # exact areas: 1/12, 1/2 or 1 hexagonal cell; pillar tops to curved-geometry accuracy
+    assert _boundary_measure(mesh, "interface_pillar|interface_backing") == pytest.approx(
+        FRACTIONS[kind] * hexagonal_cell_area(pitch), rel=1e-10)
+    assert _boundary_measure(mesh, "grip") == pytest.approx(cell.area, rel=1e-10)
+    assert _boundary_measure(mesh, "interface_pillar") == pytest.approx(
+        FRACTIONS[kind] * math.pi * R_PILLAR**2, rel=2e-5)
+    assert _volume(mesh) == pytest.approx(cell.area * thickness, rel=1e-8)
+    # the requested resolution: elements along the radius and element size at the rim
+    stats = mesh_statistics(mesh, R_PILLAR)
+    if mesh.dim == 3:
+        assert 0.85 * n <= stats.elements_along_radius <= 1.2 * n, stats
+        assert 0.8 <= stats.rim_edge_length / (R_PILLAR / n) <= 1.15, stats
+        assert mesh.GetBBoundaries().count("rim") == len(cell.plane.sectors)
+    else:
+        assert 0.9 * n <= stats.elements_along_radius <= 1.1 * n, stats
+        assert 0.8 <= stats.rim_edge_length / (R_PILLAR / n) <= 1.15, stats
+
+
+@pytest.mark.parametrize("pitch", PITCHES)
+def test_periodic_cell_identifies_opposite_faces(pitch):
+    cell = lattice_cell("periodic", R_PILLAR, pitch, 0.6, R_PILLAR / 6)
+    mesh = ng.Mesh(cell.generate_mesh())
+    space = ng.Periodic(ng.H1(mesh, order=1))
+    pts = np.array([p.p for p in mesh.ngmesh.Points()])
+    for k, shift in cell.periodic_pairs.items():
+        minus = _face_vertices(mesh, f"{k}_minus")
+        plus = _face_vertices(mesh, f"{k}_plus")
+        assert len(minus) == len(plus) > 0
+        moved = pts[sorted(minus)] + np.array(shift)
+        target = pts[sorted(plus)]
+        # every vertex of the minus face lands on a vertex of the plus face
+        dist = np.min(np.linalg.norm(moved[:, None, :] - target[None, :, :], axis=2), axis=1)
+        assert dist.max() < 1e-10
+    # one H1 DOF per identified vertex pair disappears from the free DOFs
+    assert space.ndof - sum(space.FreeDofs()) > 0
+
+
+def _face_vertices(mesh, name):
+    return {v.nr for el in mesh.Elements(ng.BND) if el.mat == name for v in el.vertices}
+
+
+def test_periodic_cell_rejects_pillar_crossing_sides():
+    pitch = 0.99 * min_periodic_pitch(R_PILLAR)
+    with pytest.raises(ValueError, match="pitch"):
+        lattice_cell("periodic", R_PILLAR, pitch, 0.6, 0.01)
+
+
+@pytest.mark.parametrize("kind", ("wedge", "triangle", "periodic"))
+def test_symmetry_normals_match_mesh_normals(kind):
+    cell = lattice_cell(kind, R_PILLAR, 0.396, 0.6, R_PILLAR / 6)
+    mesh = ng.Mesh(cell.generate_mesh())
+    n = ng.specialcf.normal(3)
+    for name, normal in cell.symmetry_normals.items():
+        area = ng.Integrate(1, mesh, ng.BND, definedon=mesh.Boundaries(name))
+        mean = [ng.Integrate(n[i], mesh, ng.BND, definedon=mesh.Boundaries(name)) / area
+                for i in range(3)]
+        assert np.allclose(mean, normal, atol=1e-10)
+
+
+@pytest.mark.parametrize("bad", [dict(pillar_radius=-1.0), dict(pitch=0.1), dict(thickness=0.0),
+                                 dict(rim_size=0.0)])
+def test_lattice_cell_rejects_bad_input(bad):
+    args = dict(pillar_radius=R_PILLAR, pitch=0.396, thickness=0.6, rim_size=0.01) | bad
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        lattice_cell("wedge", args["pillar_radius"], args["pitch"], args["thickness"], args["rim_size"])
+
+
+@pytest.mark.parametrize("kind", CELL_KINDS)
+def test_pillar_array_volume(kind):
+    pitch, height, backing = 0.396, 0.07, 0.035
+    shape = pillar_array(kind, R_PILLAR, pitch, height, backing)
+    cell = plane_cell(kind, pitch)
+    pillar_area = cell.fraction * math.pi * R_PILLAR**2
+    if kind == "axisym":  # the meridian section: plate rectangle and pillar rectangle
+        expected = axisym_cell_radius(pitch) * backing + R_PILLAR * height
+    else:
+        expected = cell.area * backing + pillar_area * height
+    assert shape.mass == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("symmetry", ("axisym", "quarter"))
+def test_probe_cap(symmetry):
+    R, H, rho = 5.0, 2.0, 1.0
+    h = 0.02 if symmetry == "axisym" else 0.1
+    geo = probe(symmetry, R, H, rho, h)
+    mesh = ng.Mesh(geo.generate_mesh())
+    mesh.Curve(2)
+    assert {"interface_contact", "interface_outer", "grip"} <= set(mesh.GetBoundaries())
+    volume = _volume(mesh) / geo.fraction
+    assert volume == pytest.approx(math.pi * H**2 * (3 * R - H) / 3, rel=1e-5)
+    # spherical cap area up to the radial distance rho: 2 pi R (R - sqrt(R^2 - rho^2))
+    contact = _boundary_measure(mesh, "interface_contact") / geo.fraction
+    assert contact == pytest.approx(2 * math.pi * R * (R - math.sqrt(R**2 - rho**2)), rel=1e-5)
+    grip = _boundary_measure(mesh, "grip") / geo.fraction
+    assert grip == pytest.approx(math.pi * geo.grip_radius**2, rel=1e-5)  # curved rim in 3D
+    stats = mesh_statistics(mesh, rho, "interface_contact", "interface_outer")
+    assert 0.85 <= stats.mean_edge_length_refined / h <= 1.15, stats
+
+
+def test_probe_rejects_contact_zone_beyond_grip():
+    with pytest.raises(ValueError, match="contact_radius"):
+        probe("axisym", 5.0, 0.1, 2.0, 0.01)
