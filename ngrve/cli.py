@@ -15,7 +15,6 @@ from . import __version__
 from .errors import ConfigError, NgrveError
 
 EXIT_BAD_INPUT = 2
-EXIT_NOT_AVAILABLE = 3
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
@@ -100,23 +99,56 @@ def cmd_mesh(args, out=sys.stdout) -> int:
 
 
 def cmd_run(args, out=sys.stdout) -> int:
-    from .hyperelastic import MixedField
-    from .meshing import build_mesh
-    from .runtime import task_manager
+    from .simulate import simulate
 
     config = _load(args)
-    start = time.perf_counter()
-    with task_manager(config.solver.threads):
-        model = build_mesh(config)
-        field = MixedField(model.mesh, order=config.mesh.order,
-                           axisymmetric=model.mesh.dim == 2,
-                           periodic=bool(getattr(model.geometry, "periodic_pairs", None)))
-    _print_rows(_mesh_rows(config, model) + [("DOFs", str(field.ndof)),
-                                             ("set-up time", f"{time.perf_counter() - start:.3f} s")],
-                out)
-    print("ngrve: the compress-retract solver is not available in this version "
-          "(pull-off physics: issue 3)", file=sys.stderr)
-    return EXIT_NOT_AVAILABLE
+    progress = _progress_bar(out)
+    try:
+        sim = simulate(config, callback=progress.update if progress else None)
+    finally:
+        if progress:
+            progress.close()
+    r = sim.result
+    unit = "per pillar" if config.geometry.model == "lattice" else "whole probe"
+    rows = _mesh_rows(config, sim.model) + [
+        ("DOFs", str(sim.dofs)),
+        ("pull-off force", f"{r.pull_off_force:.6g} N {unit}  ({r.pull_off_force * 1e3:.4g} mN) "
+                           f"at d = {r.pull_off_displacement:.5g} mm"),
+    ]
+    if sim.apparent_pull_off_stress is not None:
+        rows.append(("apparent stress", f"{sim.apparent_pull_off_stress:.6g} MPa"))
+    rows += [
+        ("max compression", f"{r.max_compression_force:.6g} N at d = {r.max_compression_displacement:.5g} mm"),
+        ("steps", f"{r.steps} accepted, {r.rejected_steps} rejected, {r.newton_iterations} Newton "
+                  f"iterations"),
+        ("end", r.reason),
+        ("wall time", f"{sim.wall_seconds:.2f} s (set-up {sim.setup_seconds:.2f} s)"),
+        ("history", config.output.file),
+    ]
+    _print_rows(rows, out)
+    return 0 if r.completed else 1
+
+
+class _Bar:
+    """A one-line progress display on a terminal: step, displacement, force."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def update(self, rec) -> None:
+        self.stream.write(f"\r  step {rec.step:4d}  {rec.phase:8s}  d = {rec.displacement:+.5f} mm  "
+                          f"F = {rec.force:+.4e} N ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _progress_bar(out):
+    """tqdm-like single-line progress on interactive terminals; quiet in CI logs and pipes."""
+    stream = sys.stderr
+    return _Bar(stream) if stream.isatty() else None
 
 
 def main(argv=None) -> int:

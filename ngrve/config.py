@@ -26,6 +26,9 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         inside the rhombic cell centred on it).
     ``substrate_thickness = 0.6``
         mm, > 0; for the lattice model it must exceed ``pillar_height``.
+    ``rim_fillet = 0.0``
+        mm, >= 0 and below pillar_radius and pillar_height: radius of the rounded pillar rim of
+        the rigid surface (0 = sharp, as in the paper).
     ``probe_radius = 5.0``
         mm, > 0; probe: radius of the compliant sphere.
     ``probe_height = 5.0``
@@ -59,10 +62,18 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         deltaf = 2 w / sigma, that is K > sigma^2 / (2 w).
     ``activation = "contact"``
         ``"contact"`` (a point bonds when its gap first closes) | ``"always"`` (the potential
-        acts wherever the gap is inside the cohesive range).
+        acts wherever the gap is inside the cohesive range) | ``"none"`` (frictionless contact
+        without adhesion, e.g. for Hertz).
     ``smoothing = 0.05``
         Dimensionless, 0 <= smoothing < 0.5: fraction of delta0 over which the kinks of the
         bilinear law are rounded.
+    ``contact_stiffness = 0.0``
+        N/mm^3, >= 0: non-penetration stiffness K_c in compression; 0 = automatic,
+        max(10 K, 100 mu / h) with h the element size at the rim.
+    ``shear_ratio = 1.0``
+        >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
+        damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
+        Unbonded contact is always frictionless.
 
 ``[mesh]``
     ``elements_per_radius = 10.0``
@@ -148,7 +159,7 @@ ProbeSymmetry = Literal["axisym", "quarter"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential"]
-Activation = Literal["contact", "always"]
+Activation = Literal["contact", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 
@@ -289,6 +300,7 @@ class GeometryConfig(_Section):
     spacing: float = field(default=0.256, metadata=_above(0, "mm"))
     spacing_is: SpacingIs = "gap"
     substrate_thickness: float = field(default=0.6, metadata=_above(0, "mm"))
+    rim_fillet: float = field(default=0.0, metadata=_at_least(0, "mm"))
     probe_radius: float = field(default=5.0, metadata=_above(0, "mm"))
     probe_height: float = field(default=5.0, metadata=_above(0, "mm"))
     probe_symmetry: ProbeSymmetry = "axisym"
@@ -327,6 +339,12 @@ class GeometryConfig(_Section):
                 f"pitch {pitch:g} mm must exceed 4 x pillar_radius / sqrt(3) = "
                 f"{4 * radius / math.sqrt(3):g} mm for cell = 'periodic' (the pillar must fit "
                 f"inside the rhombic cell; spacing_is = {self.spacing_is!r})",
+            )
+        if self.rim_fillet >= min(radius, self.pillar_height):
+            raise ConfigError(
+                self._key("rim_fillet"),
+                f"must be below pillar_radius and pillar_height ({min(radius, self.pillar_height):g} "
+                f"mm), got {self.rim_fillet!r}",
             )
         if lattice and self.substrate_thickness <= self.pillar_height:
             raise ConfigError(
@@ -372,6 +390,8 @@ class CohesiveConfig(_Section):
     )
     activation: Activation = "contact"
     smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
+    contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
+    shear_ratio: float = field(default=1.0, metadata=_at_least(0))
 
     @classmethod
     def from_preset(cls, preset: str = "czm3", **values: Any) -> Self:

@@ -4,7 +4,8 @@ Given the residual R(U) = dPi/dU and its tangent K(U) = d^2 Pi/dU^2 assembled by
 iteration solves K dU = -R on the free DOFs and takes U <- U + alpha dU, with alpha halved from 1
 until the merit m(U) = max_i |w_i R_i| (w_i = 1 / scale of DOF i: force scale for displacement
 rows, volume scale for constraint rows) drops (backtracking on the residual, valid for saddle
-points too). Converged when m <= tol. The solver returns a :class:`NewtonResult`; it never prints.
+points too). Converged when m <= tol; stopped as "stalled" when m has not fallen by a factor STALL_RATIO
+over STALL_WINDOW iterations (a converging Newton gains orders of magnitude there). The solver returns a :class:`NewtonResult`; it never prints.
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 INVERSES = ("sparsecholesky", "pardiso", "umfpack")
+# give up when the merit has not fallen by STALL_RATIO over STALL_WINDOW iterations
+STALL_WINDOW = 5
+STALL_RATIO = 0.3
 
 
 @dataclass(frozen=True)
@@ -26,7 +30,7 @@ class NewtonResult:
     converged: bool
     iterations: int
     residual: float        # final merit, scaled (dimensionless, compared with tol)
-    reason: str            # "converged" | "max_iterations" | "line_search" | "not_finite" | "singular"
+    reason: str            # "converged" | "max_iterations" | "line_search" | "stalled" | "not_finite" | "singular"
     factorizations: int
 
 
@@ -108,6 +112,7 @@ def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_itera
         return m if math.isfinite(m) else math.inf
 
     m = merit()
+    merits = [m]
     for it in range(max_iterations + 1):
         if m <= tol:
             return NewtonResult(True, it, m, "converged", linear.factorizations - start)
@@ -130,7 +135,10 @@ def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_itera
                 gfu.vec.data = u0
                 return NewtonResult(False, it + 1, m, "line_search", linear.factorizations - start)
         m = m_new
+        merits.append(m)
         log.debug("newton it %d merit %.3e alpha %.3g", it + 1, m, alpha)
+        if len(merits) > STALL_WINDOW and m > tol and m > STALL_RATIO * merits[-1 - STALL_WINDOW]:
+            return NewtonResult(False, it + 1, m, "stalled", linear.factorizations - start)
         if callback is not None:
             callback(it + 1, m, alpha)
     return NewtonResult(False, max_iterations, m, "max_iterations", linear.factorizations - start)

@@ -1,0 +1,351 @@
+"""The adhesion problem: incompressible substrate + cohesive interface against a rigid surface.
+
+Total potential (N mm) of the substrate cell, stationary in (u, p):
+
+    Pi(u, p; d) = int_Omega L(F, p) dV + int_Gamma phi(g(X + u); m, b) dA
+                  + 1/2 kappa int_Sigma (u . n)^2 dA
+
+with the bulk Lagrangian L of :mod:`ngrve.hyperelastic`, the interface potential phi of
+:mod:`ngrve.cohesive` evaluated at the signed distance g of :mod:`ngrve.surfaces` (reference
+area dA of the substrate's interface faces ``interface_*``), and a normal penalty kappa on
+mirror faces that are not axis-aligned (Sigma; axis-aligned mirrors fix one component exactly).
+The grip face is moved rigidly: u = (0, 0, d) (3D) or (0, d) (axisymmetric), d in mm, positive
+away from the rigid surface. Axisymmetric integrals carry 2 pi r.
+
+The force on the grip, F = <R(u), e_grip> (the residual tested with the indicator of the grip
+DOFs of the pulling component, N), is tensile positive; divided by the pillars the cell holds it
+is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
+
+History (per interface quadrature point, on an ``IntegrationRuleSpaceSurface``): the largest
+opening since bonding m (mm) and the bond flag b (0/1); updated only after a step converges.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import ngsolve as ng
+import numpy as np
+from ngsolve.comp import IntegrationRuleSpaceSurface
+
+from geometry.probe import ProbeGeometry
+
+from . import newton
+from .cohesive import dissipated_energy_density, interface_potential, make_law, stiffness_fraction
+from .config import Config
+from .hyperelastic import MixedField, NeoHookean, bulk_energy
+from .meshing import MeshedModel
+from .surfaces import FlatSurface, PillarArray, lattice_centres
+
+log = logging.getLogger(__name__)
+
+_ALIGNED = 1e-12
+
+
+@dataclass(frozen=True)
+class InterfaceState:
+    """Interface figures of the current state (areas in mm^2 of the cell, energy in N mm)."""
+
+    contact_area: float     # g <= 0
+    bonded_area: float      # b = 1
+    damaged_area: float     # bonded, past the peak opening
+    open_bonded_area: float  # bonded, inside the cohesive range (m below the separation opening)
+    dissipated_energy: float
+    max_opening_change: float  # mm, largest |delta - delta_previous| over the interface points
+
+
+class AdhesionProblem:
+    """Forms, fields and history of one simulation; NGSolve objects live here, not in configs."""
+
+    def __init__(self, config: Config, model: MeshedModel):
+        self.config = config
+        self.model = model
+        mesh = model.mesh
+        geo = model.geometry
+        self.is_probe = isinstance(geo, ProbeGeometry)
+        self.axisymmetric = mesh.dim == 2
+        self.fraction = geo.fraction
+        self.mu = config.material.shear_modulus
+        h = model.rim_size
+        K = config.cohesive.stiffness
+        self.contact_stiffness = config.cohesive.contact_stiffness or max(10 * K, 100 * self.mu / h)
+        self.law = make_law(config.cohesive, self.contact_stiffness)
+        self.interface_names = ("interface_contact|interface_outer" if self.is_probe
+                                else "interface_pillar|interface_backing")
+        self.pull = 1 if self.axisymmetric else 2  # component index of the grip motion
+
+        fixed, inclined = self._constraints(geo)
+        self.field = MixedField(mesh, order=config.mesh.order, axisymmetric=self.axisymmetric,
+                                fixed=fixed, periodic=bool(getattr(geo, "periodic_pairs", None)))
+        self.inclined = inclined
+        self.material = NeoHookean(self.mu)
+        if self.is_probe:
+            self.surface = FlatSurface()
+        else:
+            g = config.geometry
+            self.surface = PillarArray(g.pillar_radius, g.pillar_height,
+                                       lattice_centres(geo.kind, g.pitch), g.rim_fillet)
+
+        region = mesh.Boundaries(self.interface_names)
+        self.region = region
+        self.history_space = IntegrationRuleSpaceSurface(mesh, order=2 * config.mesh.order,
+                                                         definedon=region)
+        self.rules = self.history_space.GetIntegrationRules()
+        self.m = ng.GridFunction(self.history_space, "max_opening")
+        self.b = ng.GridFunction(self.history_space, "bonded")
+        self.delta_ref = ng.GridFunction(self.history_space, "opening_at_last_step")
+        self.delta_now = ng.GridFunction(self.history_space, "opening")
+        dim = mesh.dim
+        self.x_bond = [ng.GridFunction(self.history_space, f"bond_position_{i}") for i in range(dim)]
+        self.n_bond = [ng.GridFunction(self.history_space, f"bond_normal_{i}") for i in range(dim)]
+        self._scratch = ng.GridFunction(self.history_space)
+        self.shear_stiffness = config.cohesive.shear_ratio * config.cohesive.stiffness
+        self._init_history()
+
+        self.form = self._build_form(h)
+        self.free = self.field.space.FreeDofs()
+        self.linear = newton.DirectSolver(config.solver.inverse)
+        self.weights = newton.dof_weights(self.field.space, self._scales())
+        self.grip_indicator = ng.GridFunction(self.field.space)
+        self.grip_indicator.components[self.pull].Set(1, definedon=mesh.Boundaries("grip"))
+        self.grip_displacement = 0.0
+        self._residual = self.field.gfu.vec.CreateVector()
+
+    # --- set-up ----------------------------------------------------------------------------
+    def _constraints(self, geo):
+        axes = self.model.mesh.dim
+        comps = ("x", "y", "z")[:axes]
+        fixed: dict[str, list[str]] = {c: ["grip"] for c in comps}
+        inclined: dict[str, tuple[float, ...]] = {}
+        for name, normal in geo.symmetry_normals.items():
+            aligned = [i for i, n in enumerate(normal) if abs(abs(n) - 1) < _ALIGNED]
+            if aligned:
+                fixed[comps[aligned[0]]].append(name)
+            else:
+                inclined[name] = normal
+        if self.axisymmetric:
+            fixed["x"].append("axis")
+        return {c: "|".join(v) for c, v in fixed.items()}, inclined
+
+    def position(self, u=None):
+        """Current position X + u (tuple of CFs; axisymmetric: (r, z))."""
+        if u is None:
+            u, _ = self.field.fields()
+        X = (ng.x, ng.y, ng.z)
+        return tuple(X[i] + u[i] for i in range(len(u)))
+
+    def _gap_at(self, x):
+        if self.axisymmetric:
+            return self.surface.gap_axisymmetric(*x)
+        return self.surface.gap(*x)
+
+    def opening(self, u=None):
+        """The signed distance g(X + u) (CF) of trial functions or of the solution."""
+        return self._gap_at(self.position(u))
+
+    def _normal_components(self, h: float = 1e-7):
+        """Central-difference gradient of g at the current position (CFs), unit length."""
+        x = self.position()
+        grad = []
+        for i in range(len(x)):
+            plus = tuple(xj + (h if j == i else 0.0) for j, xj in enumerate(x))
+            minus = tuple(xj - (h if j == i else 0.0) for j, xj in enumerate(x))
+            grad.append((self._gap_at(plus) - self._gap_at(minus)) / (2 * h))
+        norm = ng.sqrt(sum(gi * gi for gi in grad) + 1e-30)
+        return [gi / norm for gi in grad]
+
+    def _build_form(self, h: float):
+        f = self.field
+        u, p = f.split()
+        weight = f.volume_weight()
+        form = ng.BilinearForm(f.space, symmetric=True)
+        form += ng.Variation(bulk_energy(f, self.material, u, p).Compile() * ng.dx)
+        # interface drag 1/2 c |u - u_ref|^2 on Gamma (N/mm^3; c = 0 except in relax())
+        self.relaxation = ng.Parameter(0.0)
+        self.u_ref = ng.GridFunction(f.space)
+        u_ref, _ = self.field.split(list(self.u_ref.components))
+        drift = sum((ui - ri) * (ui - ri) for ui, ri in zip(u, u_ref))
+        phi = interface_potential(self.law, self.opening(u), self.m, self.b)
+        if self.shear_stiffness > 0:
+            slip = [xi - xb for xi, xb in zip(self.position(u), self.x_bond)]
+            normal_slip = sum(si * ni for si, ni in zip(slip, self.n_bond))
+            tangential2 = sum(si * si for si in slip) - normal_slip * normal_slip
+            phi = phi + (0.5 * self.shear_stiffness * self.b * stiffness_fraction(self.law, self.m)
+                         * tangential2)
+        form += ng.Variation((weight * (phi + 0.5 * self.relaxation * drift)).Compile()
+                             * ng.ds(definedon=self.region, intrules=self.rules))
+        if self.inclined:
+            kappa = 1e4 * self.mu / h
+            for name, normal in self.inclined.items():
+                un = sum(ni * ui for ni, ui in zip(normal, u))
+                form += ng.Variation((0.5 * kappa * weight * un * un).Compile()
+                                     * ng.ds(definedon=self.model.mesh.Boundaries(name)))
+        return form
+
+    def _scales(self) -> dict[int, float]:
+        c = self.config
+        area = self.model.geometry.area if not self.is_probe else math.pi * self.model.geometry.contact_radius**2 * self.fraction
+        force = max(c.loading.preload * self.fraction, c.cohesive.strength * area * 0.01)
+        volume = ng.Integrate(self.field.volume_weight(), self.model.mesh)
+        n_u = self.model.mesh.dim
+        self.force_scale = force
+        return {**{k: force for k in range(n_u)}, n_u: volume}
+
+    def _init_history(self):
+        act = self.config.cohesive.activation
+        self.m.vec[:] = 0.0
+        self.b.vec[:] = 0.0
+        if act == "always":
+            self._bond(np.ones(self.b.vec.size, dtype=bool))
+        elif act == "contact":
+            self._bond_closed()
+        self.delta_ref.Set(self.opening(), definedon=self.region)
+
+    def _bond_closed(self):
+        self.delta_now.Set(self.opening(), definedon=self.region)
+        self._bond(self.delta_now.vec.FV().NumPy() <= 1e-12)
+
+    def _bond(self, new) -> None:
+        """Bond the points ``new`` (mask) where they are now: store position and surface normal."""
+        b = self.b.vec.FV().NumPy()
+        new = new & (b == 0) if self.config.cohesive.activation == "contact" else new
+        for store, cf in zip(self.x_bond + self.n_bond, list(self.position()) + self._normal_components()):
+            self._scratch.Set(cf, definedon=self.region)
+            store.vec.FV().NumPy()[new] = self._scratch.vec.FV().NumPy()[new]
+        b[new] = 1.0
+
+    # --- load and solve ----------------------------------------------------------------------
+    def set_grip(self, d: float, predictor: str = "tangent") -> None:
+        """Move the grip to d (mm); the rest of the body follows a predictor.
+
+        ``"tangent"``: the tangent predictor (:func:`ngrve.newton.predict`); ``"rigid"``: the
+        whole substrate translates with the grip (the direction of a detaching state, used for
+        jumps where the tangent is near singular).
+        """
+        if predictor == "rigid":
+            self.field.gfu.components[self.pull].vec.data += (d - self.grip_displacement) * \
+                self._ones_pull()
+            self.grip_displacement = d
+            return
+        target = ng.GridFunction(self.field.space)
+        target.vec.data = self.field.gfu.vec
+        target.components[self.pull].Set(d, definedon=self.model.mesh.Boundaries("grip"))
+        increment = self.field.gfu.vec.CreateVector()
+        increment.data = target.vec - self.field.gfu.vec
+        if not newton.predict(self.form, self.field.gfu, self.free, increment, self.linear):
+            self.field.gfu.vec.data += increment
+        self.grip_displacement = d
+
+    def _ones_pull(self):
+        ones = self.field.gfu.components[self.pull].vec.CreateVector()
+        one = ng.GridFunction(self.field.gfu.components[self.pull].space)
+        one.Set(1.0)
+        ones.data = one.vec
+        return ones
+
+    def solve(self, max_iterations: int | None = None) -> newton.NewtonResult:
+        s = self.config.solver
+        return newton.solve(self.form, self.field.gfu, self.free, self.weights,
+                            tol=s.newton_tol, max_iterations=max_iterations or s.max_newton,
+                            linear=self.linear)
+
+    def relax(self, max_pseudo_steps: int = 300) -> newton.NewtonResult:
+        """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
+
+        Adds the drag 1/2 c |u - u_ref|^2 on the interface (a Gao-Bower viscosity eta / dt = c)
+        and takes pseudo-time steps, u_ref <- u. With c above twice the steepest softening slope
+        of the law every pseudo step is a well-posed problem; c starts at 4 K, falls x 0.3 per
+        easy step down to that floor, and the drag is dropped (c = 0, plain Newton) once a pseudo
+        step moves no interface point by more than 1e-3 of the peak opening. Used to jump over
+        unstable stretches that displacement control cannot follow.
+        """
+        c_floor = 2 * self.law.softening_stiffness
+        c = max(4 * self.law.stiffness, c_floor)
+        its = facs = 0
+        saved = self.save()
+        settle = 1e-3 * self.law.peak_opening
+        for _ in range(max_pseudo_steps):
+            self.u_ref.vec.data = self.field.gfu.vec
+            self.delta_ref_relax = self._opening_values()
+            self.relaxation.Set(c)
+            r = self.solve(max_iterations=10)
+            its += r.iterations
+            facs += r.factorizations
+            if not r.converged:
+                self.field.gfu.vec.data = self.u_ref.vec
+                c *= 3
+                log.debug("relax: c = %.3g after a failed pseudo step (%s)", c, r.reason)
+                if c > 1e4 * self.law.stiffness:
+                    break
+                continue
+            moved = float(np.max(np.abs(self._opening_values() - self.delta_ref_relax)))
+            log.debug("relax: c = %.3g, %d iterations, interface moved %.3g mm", c, r.iterations, moved)
+            if moved < settle:
+                self.relaxation.Set(0.0)
+                final = self.solve()
+                its += final.iterations
+                facs += final.factorizations
+                if final.converged:
+                    return newton.NewtonResult(True, its, final.residual, "converged", facs)
+                self.field.gfu.vec.data = self.u_ref.vec
+            if r.iterations <= 4:
+                c = max(0.3 * c, c_floor)
+        self.relaxation.Set(0.0)
+        self.restore(saved)
+        return newton.NewtonResult(False, its, float("nan"), "relaxation", facs)
+
+    def _opening_values(self) -> np.ndarray:
+        self.delta_now.Set(self.opening(), definedon=self.region)
+        return self.delta_now.vec.FV().NumPy().copy()
+
+    def force(self) -> float:
+        """Grip force of the cell (N, tensile positive)."""
+        self.form.Apply(self.field.gfu.vec, self._residual)
+        return ng.InnerProduct(self._residual, self.grip_indicator.vec)
+
+    def force_per_unit(self) -> float:
+        """Force per pillar (lattice) or on the whole probe (probe), N."""
+        return self.force() / self.fraction
+
+    def state(self) -> InterfaceState:
+        self.delta_now.Set(self.opening(), definedon=self.region)
+        delta = self.delta_now.vec.FV().NumPy()
+        before = self.delta_ref.vec.FV().NumPy()
+        active = (self.b.vec.FV().NumPy() > 0) & (np.minimum(delta, before) < self.law.separation_opening)
+        change = float(np.max(np.abs(delta - before)[active])) if active.any() else 0.0
+        w = self.field.volume_weight()
+        law = self.law
+        integ = lambda cf: ng.Integrate((w * cf) * ng.ds(definedon=self.region, intrules=self.rules),
+                                        self.model.mesh)
+        g = self.opening()
+        contact = integ(ng.IfPos(-g, 1.0, 0.0))
+        bonded = integ(self.b)
+        damaged = integ(self.b * ng.IfPos(self.m - law.peak_opening, 1.0, 0.0))
+        open_bonded = integ(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
+                            * ng.IfPos(law.separation_opening - g, 1.0, 0.0))
+        dissipated = integ(dissipated_energy_density(law, self.m, self.b))
+        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
+
+    def commit(self) -> None:
+        """Accept the converged state: update damage history and bonds."""
+        self.delta_now.Set(self.opening(), definedon=self.region)
+        delta = self.delta_now.vec.FV().NumPy()
+        m = self.m.vec.FV().NumPy()
+        b = self.b.vec.FV().NumPy()
+        if self.config.cohesive.activation == "contact":
+            self._bond(delta <= 1e-12)
+        if self.config.cohesive.activation != "none":
+            np.maximum(m, np.where(b > 0, delta, 0.0), out=m)
+        self.delta_ref.vec.data = self.delta_now.vec
+
+    def save(self):
+        vec = self.field.gfu.vec.CreateVector()
+        vec.data = self.field.gfu.vec
+        return vec, self.grip_displacement
+
+    def restore(self, saved) -> None:
+        vec, d = saved
+        self.field.gfu.vec.data = vec
+        self.grip_displacement = d

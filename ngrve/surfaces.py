@@ -1,0 +1,95 @@
+"""Rigid analytic surfaces: the signed distance g(x) (mm) from a current point x to the rigid body.
+
+The pillared PDMS (193 x stiffer than the substrate) is rigid and not meshed. Its body is the
+backing {z <= -h} united with the pillars {rho <= r, -h <= z <= 0}, where rho is the horizontal
+distance to the nearest pillar axis, r the pillar radius and h the pillar height; pillar tops lie
+in z = 0. With s = rho - r the signed distance is
+
+    s <= 0 (over a pillar):    g = z                         (z >= 0, above the top)
+                               g = max(z, s)                 (z < 0, inside: negative)
+    s > 0 (between pillars):   g = min(sqrt(s^2 + z^2), z + h) (z >= 0: rim edge or backing)
+                               g = min(s, z + h)             (z < 0: pillar side or backing)
+
+exact for convex pillars on a lattice, continuous everywhere, and differentiated by NGSolve for
+the contact normal. A rim rounded with radius f (``fillet``) is the Minkowski sum of the pillar
+shrunk by f with a ball of radius f: its distance is that of the shrunk sharp pillar minus f
+(exact outside the pillar), which makes the normal turn smoothly around the rim. The nearest axis is searched among the pillar centres that can be nearest to
+a point of the cell (one for the wedge, three for the triangle, seven for the periodic rhombus);
+the axisymmetric cell has its pillar on the axis, rho = r_current. The flat surface of the probe
+model is g = z. Square roots are guarded (sqrt(max(., eta^2)), both IfPos branches are evaluated).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import ngsolve as ng
+
+from .cohesive import maximum, minimum
+
+_ETA = 1e-9  # mm, guard of square roots at the pillar axis and the rim edge
+
+
+def _guarded_sqrt(a):
+    return ng.sqrt(maximum(a, 0 * a + _ETA * _ETA))
+
+
+@dataclass(frozen=True)
+class PillarArray:
+    """Rigid pillars of radius r and height h on a backing plane, tops in z = 0."""
+
+    radius: float
+    height: float
+    centres: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    fillet: float = 0.0  # mm, radius of the rounded rim (0 = sharp)
+
+    def gap(self, x, y, z):
+        """Signed distance of the current point (x, y, z) (CFs) to the pillar array (mm)."""
+        rho2 = None
+        for cx, cy in self.centres:
+            d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy)
+            rho2 = d2 if rho2 is None else minimum(rho2, d2)
+        return self._gap_rho(_guarded_sqrt(rho2), z)
+
+    def gap_axisymmetric(self, r, z):
+        """Signed distance for a pillar on the axis; r = current radial coordinate (mm)."""
+        return self._gap_rho(r, z)
+
+    def _gap_rho(self, rho, z):
+        # a rounded rim of radius f: distance to the sharp pillar shrunk by f, minus f
+        f = self.fillet
+        s = rho - (self.radius - f)
+        zt = z + f
+        over = ng.IfPos(zt, zt, maximum(zt, s))
+        pillar = ng.IfPos(zt, _guarded_sqrt(s * s + zt * zt), s)
+        pillar = ng.IfPos(s, pillar, over) - f
+        return minimum(pillar, z + self.height)
+
+
+@dataclass(frozen=True)
+class FlatSurface:
+    """The rigid plane z = 0 (probe model)."""
+
+    def gap(self, x, y, z):
+        return z
+
+    def gap_axisymmetric(self, r, z):
+        return z
+
+
+def lattice_centres(kind: str, pitch: float) -> tuple[tuple[float, float], ...]:
+    """Pillar centres that can be nearest to a point of symmetry cell ``kind`` (see module doc)."""
+    p = pitch
+    if kind in ("wedge", "axisym"):
+        return ((0.0, 0.0),)
+    if kind == "triangle":
+        return ((0.0, 0.0), (p, 0.0), (p / 2, p * math.sqrt(3) / 2))
+    if kind == "periodic":
+        a1 = (p, 0.0)
+        a2 = (p / 2, p * math.sqrt(3) / 2)
+        out = [(0.0, 0.0)]
+        for i, j in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, -1), (-1, 1)):
+            out.append((i * a1[0] + j * a2[0], i * a1[1] + j * a2[1]))
+        return tuple(out)
+    raise ValueError(f"cell: unknown kind {kind!r}")
