@@ -33,7 +33,7 @@ from ngsolve.comp import IntegrationRuleSpaceSurface
 from geometry.probe import ProbeGeometry
 
 from . import newton
-from .cohesive import dissipated_energy_density, interface_potential, make_law, stiffness_fraction
+from .cohesive import dissipated_energy_density, effective_separation, interface_potential, make_law
 from .config import Config
 from .hyperelastic import MixedField, NeoHookean, bulk_energy
 from .meshing import MeshedModel
@@ -53,7 +53,7 @@ class InterfaceState:
     damaged_area: float     # bonded, past the peak opening
     open_bonded_area: float  # bonded, inside the cohesive range (m below the separation opening)
     dissipated_energy: float
-    max_opening_change: float  # mm, largest |delta - delta_previous| over the interface points
+    opening_change: float   # largest |e - e_last| / limit over bonded points in the cohesive range
 
 
 class AdhesionProblem:
@@ -71,7 +71,8 @@ class AdhesionProblem:
         h = model.rim_size
         K = config.cohesive.stiffness
         self.contact_stiffness = config.cohesive.contact_stiffness or max(10 * K, 100 * self.mu / h)
-        self.law = make_law(config.cohesive, self.contact_stiffness)
+        self.law = make_law(config.cohesive)
+        self.shear_ratio = config.cohesive.shear_ratio
         self.interface_names = ("interface_contact|interface_outer" if self.is_probe
                                 else "interface_pillar|interface_backing")
         self.pull = 1 if self.axisymmetric else 2  # component index of the grip motion
@@ -95,13 +96,13 @@ class AdhesionProblem:
         self.rules = self.history_space.GetIntegrationRules()
         self.m = ng.GridFunction(self.history_space, "max_opening")
         self.b = ng.GridFunction(self.history_space, "bonded")
-        self.delta_ref = ng.GridFunction(self.history_space, "opening_at_last_step")
+        self.e_ref = ng.GridFunction(self.history_space, "separation_at_last_step")
         self.delta_now = ng.GridFunction(self.history_space, "opening")
         dim = mesh.dim
         self.x_bond = [ng.GridFunction(self.history_space, f"bond_position_{i}") for i in range(dim)]
         self.n_bond = [ng.GridFunction(self.history_space, f"bond_normal_{i}") for i in range(dim)]
         self._scratch = ng.GridFunction(self.history_space)
-        self.shear_stiffness = config.cohesive.shear_ratio * config.cohesive.stiffness
+        self.drag = ng.GridFunction(self.history_space, "drag_mask")
         self._init_history()
 
         self.form = self._build_form(h)
@@ -145,6 +146,16 @@ class AdhesionProblem:
         """The signed distance g(X + u) (CF) of trial functions or of the solution."""
         return self._gap_at(self.position(u))
 
+    def slip2(self, u=None):
+        """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF)."""
+        slip = [xi - xb for xi, xb in zip(self.position(u), self.x_bond)]
+        normal = sum(si * ni for si, ni in zip(slip, self.n_bond))
+        return sum(si * si for si in slip) - normal * normal
+
+    def separation(self, u=None):
+        """Effective separation delta_e (CF) that drives damage."""
+        return effective_separation(self.opening(u), self.slip2(u), self.shear_ratio, self.law)
+
     def _normal_components(self, h: float = 1e-7):
         """Central-difference gradient of g at the current position (CFs), unit length."""
         x = self.position()
@@ -167,14 +178,9 @@ class AdhesionProblem:
         self.u_ref = ng.GridFunction(f.space)
         u_ref, _ = self.field.split(list(self.u_ref.components))
         drift = sum((ui - ri) * (ui - ri) for ui, ri in zip(u, u_ref))
-        phi = interface_potential(self.law, self.opening(u), self.m, self.b)
-        if self.shear_stiffness > 0:
-            slip = [xi - xb for xi, xb in zip(self.position(u), self.x_bond)]
-            normal_slip = sum(si * ni for si, ni in zip(slip, self.n_bond))
-            tangential2 = sum(si * si for si in slip) - normal_slip * normal_slip
-            phi = phi + (0.5 * self.shear_stiffness * self.b * stiffness_fraction(self.law, self.m)
-                         * tangential2)
-        form += ng.Variation((weight * (phi + 0.5 * self.relaxation * drift)).Compile()
+        phi = interface_potential(self.law, self.opening(u), self.slip2(u), self.m, self.b,
+                                  self.contact_stiffness, self.shear_ratio)
+        form += ng.Variation((weight * (phi + 0.5 * self.relaxation * self.drag * drift)).Compile()
                              * ng.ds(definedon=self.region, intrules=self.rules))
         if self.inclined:
             kappa = 1e4 * self.mu / h
@@ -201,7 +207,7 @@ class AdhesionProblem:
             self._bond(np.ones(self.b.vec.size, dtype=bool))
         elif act == "contact":
             self._bond_closed()
-        self.delta_ref.Set(self.opening(), definedon=self.region)
+        self.e_ref.Set(self.separation(), definedon=self.region)
 
     def _bond_closed(self):
         self.delta_now.Set(self.opening(), definedon=self.region)
@@ -254,8 +260,9 @@ class AdhesionProblem:
     def relax(self, max_pseudo_steps: int = 300) -> newton.NewtonResult:
         """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
 
-        Adds the drag 1/2 c |u - u_ref|^2 on the interface (a Gao-Bower viscosity eta / dt = c)
-        and takes pseudo-time steps, u_ref <- u. With c above twice the steepest softening slope
+        Adds the drag 1/2 c |u - u_ref|^2 on the bonded interface points past half the peak and
+        not yet separated (a Gao-Bower viscosity eta / dt = c on the cohesive zone) and takes
+        pseudo-time steps, u_ref <- u. With c above twice the steepest softening slope
         of the law every pseudo step is a well-posed problem; c starts at 4 K, falls x 0.3 per
         easy step down to that floor, and the drag is dropped (c = 0, plain Newton) once a pseudo
         step moves no interface point by more than 1e-3 of the peak opening. Used to jump over
@@ -269,6 +276,7 @@ class AdhesionProblem:
         for _ in range(max_pseudo_steps):
             self.u_ref.vec.data = self.field.gfu.vec
             self.delta_ref_relax = self._opening_values()
+            self._set_drag_mask()
             self.relaxation.Set(c)
             r = self.solve(max_iterations=10)
             its += r.iterations
@@ -296,6 +304,14 @@ class AdhesionProblem:
         self.restore(saved)
         return newton.NewtonResult(False, its, float("nan"), "relaxation", facs)
 
+    def _set_drag_mask(self) -> None:
+        """Drag only on bonded points near or past the peak and not yet separated."""
+        self._scratch.Set(self.separation(), definedon=self.region)
+        e = self._scratch.vec.FV().NumPy()
+        law = self.law
+        mask = (self.b.vec.FV().NumPy() > 0) & (e > 0.5 * law.peak_opening) & (e < law.separation_opening)
+        self.drag.vec.FV().NumPy()[:] = mask.astype(float)
+
     def _opening_values(self) -> np.ndarray:
         self.delta_now.Set(self.opening(), definedon=self.region)
         return self.delta_now.vec.FV().NumPy().copy()
@@ -310,13 +326,19 @@ class AdhesionProblem:
         return self.force() / self.fraction
 
     def state(self) -> InterfaceState:
-        self.delta_now.Set(self.opening(), definedon=self.region)
-        delta = self.delta_now.vec.FV().NumPy()
-        before = self.delta_ref.vec.FV().NumPy()
-        active = (self.b.vec.FV().NumPy() > 0) & (np.minimum(delta, before) < self.law.separation_opening)
-        change = float(np.max(np.abs(delta - before)[active])) if active.any() else 0.0
-        w = self.field.volume_weight()
+        """Interface figures; ``opening_change`` compares the change of effective separation e
+        since the last accepted step with peak/2 (points below the peak) or (separation -
+        peak)/8 (softening points), so that both the peak and the softening are resolved."""
         law = self.law
+        self._scratch.Set(self.separation(), definedon=self.region)
+        e = self._scratch.vec.FV().NumPy()
+        before = self.e_ref.vec.FV().NumPy()
+        lo = np.minimum(e, before)
+        active = (self.b.vec.FV().NumPy() > 0) & (lo < law.separation_opening)
+        limit = np.where(lo < law.peak_opening, 0.5 * law.peak_opening,
+                         (law.separation_opening - law.peak_opening) / 8)
+        change = float(np.max((np.abs(e - before) / limit)[active])) if active.any() else 0.0
+        w = self.field.volume_weight()
         integ = lambda cf: ng.Integrate((w * cf) * ng.ds(definedon=self.region, intrules=self.rules),
                                         self.model.mesh)
         g = self.opening()
@@ -324,7 +346,7 @@ class AdhesionProblem:
         bonded = integ(self.b)
         damaged = integ(self.b * ng.IfPos(self.m - law.peak_opening, 1.0, 0.0))
         open_bonded = integ(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
-                            * ng.IfPos(law.separation_opening - g, 1.0, 0.0))
+                            * ng.IfPos(law.separation_opening - self.separation(), 1.0, 0.0))
         dissipated = integ(dissipated_energy_density(law, self.m, self.b))
         return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
@@ -337,8 +359,10 @@ class AdhesionProblem:
         if self.config.cohesive.activation == "contact":
             self._bond(delta <= 1e-12)
         if self.config.cohesive.activation != "none":
-            np.maximum(m, np.where(b > 0, delta, 0.0), out=m)
-        self.delta_ref.vec.data = self.delta_now.vec
+            self._scratch.Set(self.separation(), definedon=self.region)
+            e = self._scratch.vec.FV().NumPy()
+            np.maximum(m, np.where(b > 0, e, 0.0), out=m)
+        self.e_ref.Set(self.separation(), definedon=self.region)
 
     def save(self):
         vec = self.field.gfu.vec.CreateVector()

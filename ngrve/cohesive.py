@@ -1,36 +1,40 @@
-"""Normal cohesive laws as interface potentials phi(delta; m, b), with damage and contact activation.
+"""Cohesive laws as interface potentials phi(delta, s; m, b), with damage and contact activation.
 
 delta (mm) is the normal opening: the signed distance from a substrate interface point to the
-rigid surface (negative = penetration). Potentials are per unit reference area (N mm / mm^2 =
-N/mm); tractions T = dphi/ddelta in MPa, tensile positive.
+rigid surface (negative = penetration); s (mm) the slip of a bonded point tangential to the
+surface since it bonded. Potentials are per unit reference area (N mm / mm^2 = N/mm); tractions
+in MPa, tensile positive.
+
+Mixed mode as in Abaqus's damage on the effective separation: with delta+ = max(delta, 0),
+delta- = min(delta, 0) and the shear ratio beta = K_t / K,
+
+    delta_e = sqrt(delta+^2 + beta |s|^2)
+    phi = K_c Q_ec(-delta - ec) + b phi_d(delta_e; m)
+
+The first term is frictionless non-penetration (stiffness K_c, its onset rounded over
+ec = eps / 10 and shifted so that no force acts at a positive gap); the second the
+law on the effective separation, for bonded points only (b = 1), so the fracture energy w is
+the same in opening and in shear and both tractions soften together.
 
 Bilinear law (work w, strength sigma, stiffness K; delta0 = sigma/K, deltaf = 2 w / sigma):
-the envelope traction is piecewise linear with slopes K_c (delta < 0, non-penetration), K
-(0 < delta < delta0), -K_s = -sigma / (deltaf - delta0) and 0 (delta > deltaf). Written as
 
-    T_env(delta) = K_c delta + (K - K_c) R(delta) - (K + K_s) R(delta - delta0) + K_s R(delta - deltaf)
+    T(e) = K e - (K + K_s) R(e - delta0) + K_s R(e - deltaf),   K_s = sigma / (deltaf - delta0),
 
-with the ramp R(s) = max(s, 0). Newton stalls at the kinks, so R is rounded over |s| < eps,
-eps = smoothing x delta0: R_eps(s) = (s + eps)^2 / (4 eps) there, C1 tractions, C2 potentials;
-phi uses Q_eps = int R_eps. The rounding removes K eps^2 / 6 of the work (about 1e-4 w at the
-default smoothing 0.05).
+with the ramp R(x) = max(x, 0) rounded quadratically over |x| < eps, eps = smoothing x delta0
+(R_eps = (x + eps)^2 / (4 eps) there): C1 tractions, C2 potentials, Phi = int T with
+Q_eps = int R_eps. Newton stalls at unrounded kinks; the rounding removes K eps^2 / 6 of the
+work (about 1e-4 w at the default smoothing 0.05).
 
-Exponential law (Xu-Needleman, normal part): phi = w [1 - (1 + delta/delta_c) exp(-delta/delta_c)]
-with delta_c = w / (e sigma), peak traction sigma at delta_c, initial stiffness e sigma / delta_c.
+Exponential law (Xu-Needleman, normal part): Phi = w [1 - (1 + e/delta_c) exp(-e/delta_c)],
+delta_c = w / (e sigma), peak sigma at delta_c, initial stiffness e sigma / delta_c.
 
-Damage: the history m is the largest opening since bonding. Past the peak (m > delta_peak) the
-point unloads along the secant k_s = T_env(m) / m to the origin and reloads along it to the
-envelope; below the peak the law is elastic. Compression (delta < 0) is resisted by the
-non-penetration stiffness K_c whatever the damage.
+Damage: the history m is the largest effective separation since bonding. Past the peak
+(m > e_peak) a point unloads along the secant k_s = T(m) / m to the origin and reloads along it
+to the envelope, phi_d = k_s e^2 / 2 for e <= m and k_s m^2 / 2 + Phi(e) - Phi(m) beyond;
+below the peak phi_d = Phi(e), elastic.
 
-Tangential: a bonded point is held at its bond position x_b by a spring of stiffness
-K_t (1 - D) on the slip tangential to the rigid surface (normal n_b at bonding),
-phi_t = 1/2 K_t (1 - D) |(I - n_b n_b)(x - x_b)|^2, with 1 - D = k_s / K the secant fraction
-(as Abaqus's uncoupled cohesive shear); unbonded contact is frictionless.
-
-Activation: b = 1 for a bonded point (follows the law), b = 0 for an unbonded point (contact only:
-the secant branch with k_s = 0). ``contact`` activation bonds a point when its gap first closes
-(delta <= 0); ``always`` starts with every point bonded.
+Activation: ``contact`` bonds a point when its gap first closes (delta <= 0), ``always``
+starts with every point bonded, ``none`` never bonds (frictionless contact, no adhesion).
 
 All functions accept NGSolve CoefficientFunctions or NumPy arrays.
 """
@@ -88,12 +92,11 @@ def ramp_potential(s, eps: float):
 
 @dataclass(frozen=True)
 class BilinearLaw:
-    """Bilinear normal law (SPEC "Cohesive laws"), rounded at its kinks."""
+    """Bilinear law (SPEC "Cohesive laws"), rounded at its kinks, on the effective separation."""
 
     work: float          # N/mm
     strength: float      # MPa
     stiffness: float     # N/mm^3
-    penalty: float       # N/mm^3, non-penetration stiffness K_c
     smoothing: float = 0.05
 
     @property
@@ -110,7 +113,7 @@ class BilinearLaw:
 
     @property
     def separation_opening(self) -> float:
-        """Opening beyond which the traction is zero (mm)."""
+        """Separation beyond which the traction is zero (mm)."""
         return self.deltaf + self.eps
 
     @property
@@ -118,41 +121,29 @@ class BilinearLaw:
         return self.smoothing * self.delta0
 
     @property
-    def _softening(self) -> float:
+    def softening_stiffness(self) -> float:
+        """Steepest negative slope of the traction, sigma / (deltaf - delta0) (N/mm^3)."""
         return self.strength / (self.deltaf - self.delta0)
 
-    @property
-    def softening_stiffness(self) -> float:
-        """Steepest negative slope of the traction (N/mm^3)."""
-        return self._softening
+    def potential(self, e):
+        """Phi(e) for e >= 0 (N/mm)."""
+        K, Ks, eps = self.stiffness, self.softening_stiffness, self.eps
+        return (0.5 * K * e * e - (K + Ks) * ramp_potential(e - self.delta0, eps)
+                + Ks * ramp_potential(e - self.deltaf, eps))
 
-    def envelope_potential(self, delta):
-        K, Kc, Ks, e = self.stiffness, self.penalty, self._softening, self.eps
-        phi = (0.5 * Kc * delta * delta + (K - Kc) * ramp_potential(delta, e)
-               - (K + Ks) * ramp_potential(delta - self.delta0, e)
-               + Ks * ramp_potential(delta - self.deltaf, e))
-        return phi - (K - Kc) * ramp_potential(0.0, e)  # phi(0) = 0
-
-    def envelope_traction(self, delta):
-        K, Kc, Ks, e = self.stiffness, self.penalty, self._softening, self.eps
-        return (Kc * delta + (K - Kc) * ramp(delta, e) - (K + Ks) * ramp(delta - self.delta0, e)
-                + Ks * ramp(delta - self.deltaf, e))
-
-    def secant_potential(self, delta, k_s):
-        """Unloading branch of secant stiffness k_s in tension, K_c in compression."""
-        Kc, e = self.penalty, self.eps
-        return 0.5 * Kc * delta * delta + (k_s - Kc) * ramp_potential(delta, e) \
-            - (k_s - Kc) * ramp_potential(0.0, e)
+    def traction(self, e):
+        """T(e) = dPhi/de for e >= 0 (MPa)."""
+        K, Ks, eps = self.stiffness, self.softening_stiffness, self.eps
+        return K * e - (K + Ks) * ramp(e - self.delta0, eps) + Ks * ramp(e - self.deltaf, eps)
 
 
 @dataclass(frozen=True)
 class ExponentialLaw:
-    """Xu-Needleman normal law with the same work and peak traction as a bilinear preset."""
+    """Xu-Needleman normal law with given work and peak traction, on the effective separation."""
 
     work: float
     strength: float
-    penalty: float
-    smoothing: float = 0.0  # unused: the law is smooth (its only kink, at delta = 0, is mild)
+    smoothing: float = 0.05  # of the contact onset only; the law itself is smooth
 
     @property
     def delta_c(self) -> float:
@@ -167,65 +158,73 @@ class ExponentialLaw:
         return self.delta_c
 
     @property
-    def softening_stiffness(self) -> float:
-        """Steepest negative slope of the traction, K0 exp(-2) at 2 delta_c (N/mm^3)."""
-        return self.stiffness * math.exp(-2)
-
-    @property
     def separation_opening(self) -> float:
-        """Opening where the traction has fallen to 1e-3 sigma (about 10.4 delta_c)."""
+        """Separation where the traction has fallen to 1e-3 sigma (about 10.4 delta_c)."""
         return 10.4 * self.delta_c
 
-    def envelope_potential(self, delta):
-        d = maximum(delta, 0 * delta) / self.delta_c
-        tension = self.work * (1 - (1 + d) * _exp(-d))
-        compression = minimum(delta, 0 * delta)
-        return tension + 0.5 * self.penalty * compression * compression
+    @property
+    def eps(self) -> float:
+        return self.smoothing * self.delta_c
 
-    def envelope_traction(self, delta):
-        d = maximum(delta, 0 * delta) / self.delta_c
-        compression = minimum(delta, 0 * delta)
-        return self.work / self.delta_c * d * _exp(-d) + self.penalty * compression
+    @property
+    def softening_stiffness(self) -> float:
+        """Steepest negative slope of the traction, K exp(-2) at 2 delta_c (N/mm^3)."""
+        return self.stiffness * math.exp(-2)
 
-    def secant_potential(self, delta, k_s):
-        c = minimum(delta, 0 * delta)
-        t = maximum(delta, 0 * delta)
-        return 0.5 * self.penalty * c * c + 0.5 * k_s * t * t
+    def potential(self, e):
+        d = e / self.delta_c
+        return self.work * (1 - (1 + d) * _exp(-d))
 
-
-def interface_potential(law, delta, m, bonded):
-    """phi(delta; m, b) of the module docstring; ``m`` and ``bonded`` are history fields."""
-    peak = law.peak_opening
-    m_eff = maximum(m, 0 * m + peak)  # secant from the peak on; below it the law is elastic
-    k_s = law.envelope_traction(m_eff) / m_eff
-    unloading = law.secant_potential(delta, k_s)
-    beyond = law.secant_potential(m_eff, k_s) + law.envelope_potential(delta) - law.envelope_potential(m_eff)
-    damaged = if_pos(delta - m_eff, beyond, unloading)
-    bonded_phi = if_pos(m - peak, damaged, law.envelope_potential(delta))
-    contact_only = law.secant_potential(delta, 0.0)
-    return bonded * bonded_phi + (1 - bonded) * contact_only
+    def traction(self, e):
+        d = e / self.delta_c
+        return self.work / self.delta_c * d * _exp(-d)
 
 
-def stiffness_fraction(law, m):
-    """1 - D: the secant stiffness over the initial stiffness, 1 below the peak opening."""
+def effective_separation(delta, slip2, shear_ratio: float, law):
+    """delta_e = sqrt(max(delta, 0)^2 + beta |s|^2), guarded at 0 by 1e-9 of the peak opening."""
+    dpos = maximum(delta, 0 * delta)
+    guard = (1e-9 * law.peak_opening) ** 2
+    e2 = dpos * dpos + shear_ratio * slip2 + guard
+    return ng.sqrt(e2) if _is_cf(e2) else np.sqrt(e2)
+
+
+def damage_potential(law, e, m):
+    """phi_d(e; m): the law with secant unloading past the peak (module docstring)."""
     peak = law.peak_opening
     m_eff = maximum(m, 0 * m + peak)
-    return if_pos(m - peak, law.envelope_traction(m_eff) / m_eff / law.stiffness, 0 * m + 1.0)
+    k_s = law.traction(m_eff) / m_eff
+    beyond = 0.5 * k_s * m_eff * m_eff + law.potential(e) - law.potential(m_eff)
+    damaged = if_pos(e - m_eff, beyond, 0.5 * k_s * e * e)
+    return if_pos(m - peak, damaged, law.potential(e))
+
+
+CONTACT_ROUNDING = 0.1  # contact onset rounded over 0.1 eps, shifted to start at delta = 0
+
+
+def contact_potential(law, delta, penalty: float):
+    """Frictionless non-penetration K_c Q_ec(-delta - ec), ec = 0.1 eps (N/mm): no force at
+    positive gaps, the full penalty past a penetration of 2 ec."""
+    ec = CONTACT_ROUNDING * law.eps
+    return penalty * ramp_potential(-delta - ec, ec)
+
+
+def interface_potential(law, delta, slip2, m, bonded, penalty: float, shear_ratio: float):
+    """phi(delta, s; m, b) of the module docstring; ``m`` and ``bonded`` are history fields."""
+    e = effective_separation(delta, slip2, shear_ratio, law)
+    return contact_potential(law, delta, penalty) + bonded * damage_potential(law, e, m)
 
 
 def dissipated_energy_density(law, m, bonded):
-    """Energy dissipated per unit area at a point with history m (N/mm): envelope work up to m
-    minus the elastic energy on the secant, zero below the peak."""
+    """Energy dissipated per unit area at a point with history m (N/mm): the work of the law up
+    to m minus the elastic energy on the secant, zero below the peak."""
     peak = law.peak_opening
     m_eff = maximum(m, 0 * m + peak)
-    k_s = law.envelope_traction(m_eff) / m_eff
-    lost = law.envelope_potential(m_eff) - law.secant_potential(m_eff, k_s)
+    lost = law.potential(m_eff) - 0.5 * law.traction(m_eff) * m_eff
     return bonded * if_pos(m - peak, lost, 0 * m)
 
 
-def make_law(cohesive, penalty: float):
-    """The law of a :class:`~ngrve.config.CohesiveConfig` with non-penetration stiffness ``penalty``."""
+def make_law(cohesive):
+    """The law of a :class:`~ngrve.config.CohesiveConfig`."""
     if cohesive.law == "bilinear":
-        return BilinearLaw(cohesive.work, cohesive.strength, cohesive.stiffness, penalty,
-                           cohesive.smoothing)
-    return ExponentialLaw(cohesive.work, cohesive.strength, penalty)
+        return BilinearLaw(cohesive.work, cohesive.strength, cohesive.stiffness, cohesive.smoothing)
+    return ExponentialLaw(cohesive.work, cohesive.strength, cohesive.smoothing)

@@ -26,9 +26,12 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         inside the rhombic cell centred on it).
     ``substrate_thickness = 0.6``
         mm, > 0; for the lattice model it must exceed ``pillar_height``.
-    ``rim_fillet = 0.0``
+    ``rim_fillet = 0.007``
         mm, >= 0 and below pillar_radius and pillar_height: radius of the rounded pillar rim of
-        the rigid surface (0 = sharp, as in the paper).
+        the rigid surface (0 = sharp, as in the paper). The default, r/10 of the nominal pillar,
+        lets compression reach the paper's preload on fine meshes: with a sharp rim the
+        frictionless substrate creases around the rim corner and Newton fails at 7 um
+        indentation with 10 elements along the radius, 20 um with 6.
     ``probe_radius = 5.0``
         mm, > 0; probe: radius of the compliant sphere.
     ``probe_height = 5.0``
@@ -300,7 +303,7 @@ class GeometryConfig(_Section):
     spacing: float = field(default=0.256, metadata=_above(0, "mm"))
     spacing_is: SpacingIs = "gap"
     substrate_thickness: float = field(default=0.6, metadata=_above(0, "mm"))
-    rim_fillet: float = field(default=0.0, metadata=_at_least(0, "mm"))
+    rim_fillet: float = field(default=0.007, metadata=_at_least(0, "mm"))
     probe_radius: float = field(default=5.0, metadata=_above(0, "mm"))
     probe_height: float = field(default=5.0, metadata=_above(0, "mm"))
     probe_symmetry: ProbeSymmetry = "axisym"

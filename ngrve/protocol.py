@@ -4,16 +4,17 @@ Starting at first contact (grip displacement d = 0 mm; the approach is free rigi
 grip moves towards the surface (d < 0) until the compressive force reaches the preload (N per
 pillar or per probe; hit within ``PRELOAD_TOL``) or d reaches -indentation, then away from it
 until the surfaces have separated: the force is back to zero (|F| <= ``SEPARATION_TOL`` x the
-pull-off force) and no bonded interface point is inside the cohesive range.
+larger of the pull-off force and the preload) and no bonded interface point is inside the cohesive range.
 
 Each step is predicted on the tangent and corrected by the damped Newton. A step is cut (x 1/2)
-when Newton fails, cut in proportion when the largest change of the opening of a point inside
-the cohesive range exceeds ``opening_step`` (so the softening branch is resolved), and grown (x 3/2,
+when Newton fails, cut in proportion when the change of effective separation of a bonded point
+in the cohesive range exceeds half the peak opening (below the peak) or an eighth of the softening
+length (past it), so that the peak and the softening branch are resolved, and grown (x 3/2,
 up to ``loading.max_step``) after an easy step (<= 4 iterations). When steps collapse below
 ``min_step`` on the retract branch (an unstable detachment that displacement control cannot
-follow), one jump of ``loading.max_step`` is made by pseudo-time relaxation
-(:meth:`AdhesionProblem.relax`) and flagged in the history; if that fails too the run stops and
-says where.
+follow), a jump is made by pseudo-time relaxation (:meth:`AdhesionProblem.relax`), trying
+max_step/4 from a rigid-translation predictor, then from the tangent predictor, then max_step,
+and flagged in the history; if all fail the run stops and says where.
 """
 
 from __future__ import annotations
@@ -73,12 +74,11 @@ class RunResult:
 
 
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
-                 opening_step: float | None = None, min_step: float | None = None) -> RunResult:
+                 min_step: float | None = None) -> RunResult:
     """Run compression and retraction on ``problem``; ``callback`` receives every accepted step."""
     cfg = problem.config.loading
     law = problem.law
     max_step = cfg.max_step
-    opening_step = opening_step or min(law.peak_opening, law.separation_opening - law.peak_opening) / 4
     min_step = min_step or max_step * 1e-3
     per_unit = 1.0 / problem.fraction
     preload = cfg.preload
@@ -95,6 +95,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
     separation = float("nan")
     reason = ""
     jumped = False
+    jump_attempts: list[tuple[str, float]] = []
 
     def record(result, state, jump):
         rec = StepRecord(len(history), phase, d, force, step, result.iterations, result.factorizations,
@@ -110,7 +111,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         d_try = d + step
         if phase == "compress" and indentation > 0:
             d_try = max(d_try, -indentation)
-        problem.set_grip(d_try, predictor="rigid" if jumped else "tangent")
+        problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
         result = problem.relax() if jumped else problem.solve()
         newton_its += result.iterations
         factorizations += result.factorizations
@@ -118,23 +119,30 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             problem.restore(saved)
             rejected += 1
             if jumped:
-                reason = f"Newton failed ({result.reason}) on the jump from d = {d:.6g} mm"
-                break
+                jump_attempts.pop(0)
+                if not jump_attempts:
+                    reason = (f"unstable detachment at d = {d:.6g} mm: displacement control cannot "
+                              f"follow it and the relaxation jumps failed ({result.reason})")
+                    break
+                step = jump_attempts[0][1]
+                continue
             step *= 0.5
             if abs(step) < min_step:
                 if phase == "retract":
-                    log.info("steps collapsed at d = %.6g mm; trying one jump", d)
-                    step, jumped = max_step, True
+                    log.info("steps collapsed at d = %.6g mm; trying a jump", d)
+                    jump_attempts = [("rigid", max_step / 4), ("tangent", max_step / 4),
+                                     ("rigid", max_step)]
+                    step, jumped = jump_attempts[0][1], True
                     continue
                 reason = f"steps collapsed at d = {d:.6g} mm during compression ({result.reason})"
                 break
             continue
         state = problem.state()
         f_try = problem.force_per_unit()
-        if state.max_opening_change > opening_step and abs(step) > min_step and not jumped:
+        if state.opening_change > 1 and abs(step) > min_step and not jumped:
             problem.restore(saved)
             rejected += 1
-            step *= max(0.2, 0.8 * opening_step / state.max_opening_change)
+            step *= max(0.2, 0.8 / state.opening_change)
             continue
         if (phase == "compress" and indentation == 0 and f_try < -preload * (1 + PRELOAD_TOL)
                 and abs(step) > min_step):
@@ -158,7 +166,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 step = abs(step)
                 continue
         else:
-            if (d > peak_d and abs(force) <= SEPARATION_TOL * max(peak_f, 1e-300)
+            if (d > peak_d and abs(force) <= SEPARATION_TOL * max(peak_f, -f_min)
                     and state.open_bonded_area == 0.0):
                 separation = d
                 reason = "separated"
