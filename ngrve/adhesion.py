@@ -146,6 +146,17 @@ class AdhesionProblem:
         """The signed distance g(X + u) (CF) of trial functions or of the solution."""
         return self._gap_at(self.position(u))
 
+    def _solution_cfs(self):
+        """Compiled CFs of the current solution (they follow gfu in place): opening g,
+        effective separation e, position and surface normal."""
+        if not hasattr(self, "_cfs"):
+            self._cfs = {
+                "opening": self.opening().Compile(),
+                "separation": self.separation().Compile(),
+                "bond": [cf.Compile() for cf in list(self.position()) + self._normal_components()],
+            }
+        return self._cfs
+
     def slip2(self, u=None):
         """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF)."""
         slip = [xi - xb for xi, xb in zip(self.position(u), self.x_bond)]
@@ -207,17 +218,19 @@ class AdhesionProblem:
             self._bond(np.ones(self.b.vec.size, dtype=bool))
         elif act == "contact":
             self._bond_closed()
-        self.e_ref.Set(self.separation(), definedon=self.region)
+        self.e_ref.Set(self._solution_cfs()["separation"], definedon=self.region)
 
     def _bond_closed(self):
-        self.delta_now.Set(self.opening(), definedon=self.region)
+        self.delta_now.Set(self._solution_cfs()["opening"], definedon=self.region)
         self._bond(self.delta_now.vec.FV().NumPy() <= 1e-12)
 
     def _bond(self, new) -> None:
         """Bond the points ``new`` (mask) where they are now: store position and surface normal."""
         b = self.b.vec.FV().NumPy()
         new = new & (b == 0) if self.config.cohesive.activation == "contact" else new
-        for store, cf in zip(self.x_bond + self.n_bond, list(self.position()) + self._normal_components()):
+        if not new.any():
+            return
+        for store, cf in zip(self.x_bond + self.n_bond, self._solution_cfs()["bond"]):
             self._scratch.Set(cf, definedon=self.region)
             store.vec.FV().NumPy()[new] = self._scratch.vec.FV().NumPy()[new]
         b[new] = 1.0
@@ -257,47 +270,57 @@ class AdhesionProblem:
                             tol=s.newton_tol, max_iterations=max_iterations or s.max_newton,
                             linear=self.linear)
 
-    def relax(self, max_pseudo_steps: int = 300) -> newton.NewtonResult:
+    def relax(self, max_pseudo_steps: int = 120) -> newton.NewtonResult:
         """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
 
         Adds the drag 1/2 c |u - u_ref|^2 on the bonded interface points past half the peak and
         not yet separated (a Gao-Bower viscosity eta / dt = c on the cohesive zone) and takes
-        pseudo-time steps, u_ref <- u. With c above twice the steepest softening slope
-        of the law every pseudo step is a well-posed problem; c starts at 4 K, falls x 0.3 per
-        easy step down to that floor, and the drag is dropped (c = 0, plain Newton) once a pseudo
-        step moves no interface point by more than 1e-3 of the peak opening. Used to jump over
-        unstable stretches that displacement control cannot follow.
+        pseudo-time steps, u_ref <- u, each started from the linear extrapolation of the last
+        two. c starts at 4 K and falls x 0.3 per easy step down to a tenth of the steepest
+        softening slope of the law (the bulk stiffens every element-scale mode, so pseudo steps
+        stay well posed far below the slope itself); failed steps raise it x 3.
+        Every 4 pseudo steps, and when a step moved no point by more than 1e-3 of the peak
+        opening, plain Newton (c = 0, at most 8 iterations) is tried from the current state.
+        Used to jump over unstable stretches that displacement control cannot follow.
         """
-        c_floor = 2 * self.law.softening_stiffness
+        c_floor = 0.1 * self.law.softening_stiffness
         c = max(4 * self.law.stiffness, c_floor)
         its = facs = 0
         saved = self.save()
         settle = 1e-3 * self.law.peak_opening
-        for _ in range(max_pseudo_steps):
+        previous = self.field.gfu.vec.CreateVector()
+        previous.data = self.field.gfu.vec
+        here = self.field.gfu.vec.CreateVector()
+        for k in range(1, max_pseudo_steps + 1):
             self.u_ref.vec.data = self.field.gfu.vec
-            self.delta_ref_relax = self._opening_values()
+            before = self._opening_values()
             self._set_drag_mask()
+            here.data = self.field.gfu.vec
+            self.field.gfu.vec.data = 2 * here - previous  # extrapolate in pseudo time
             self.relaxation.Set(c)
             r = self.solve(max_iterations=10)
             its += r.iterations
             facs += r.factorizations
             if not r.converged:
-                self.field.gfu.vec.data = self.u_ref.vec
+                self.field.gfu.vec.data = here
+                previous.data = here
                 c *= 3
                 log.debug("relax: c = %.3g after a failed pseudo step (%s)", c, r.reason)
                 if c > 1e4 * self.law.stiffness:
                     break
                 continue
-            moved = float(np.max(np.abs(self._opening_values() - self.delta_ref_relax)))
+            previous.data = here
+            moved = float(np.max(np.abs(self._opening_values() - before)))
             log.debug("relax: c = %.3g, %d iterations, interface moved %.3g mm", c, r.iterations, moved)
-            if moved < settle:
+            if moved < settle or k % 4 == 0:
+                here.data = self.field.gfu.vec
                 self.relaxation.Set(0.0)
-                final = self.solve()
+                final = self.solve(max_iterations=8)
                 its += final.iterations
                 facs += final.factorizations
                 if final.converged:
                     return newton.NewtonResult(True, its, final.residual, "converged", facs)
-                self.field.gfu.vec.data = self.u_ref.vec
+                self.field.gfu.vec.data = here
             if r.iterations <= 4:
                 c = max(0.3 * c, c_floor)
         self.relaxation.Set(0.0)
@@ -306,14 +329,14 @@ class AdhesionProblem:
 
     def _set_drag_mask(self) -> None:
         """Drag only on bonded points near or past the peak and not yet separated."""
-        self._scratch.Set(self.separation(), definedon=self.region)
+        self._scratch.Set(self._solution_cfs()["separation"], definedon=self.region)
         e = self._scratch.vec.FV().NumPy()
         law = self.law
         mask = (self.b.vec.FV().NumPy() > 0) & (e > 0.5 * law.peak_opening) & (e < law.separation_opening)
         self.drag.vec.FV().NumPy()[:] = mask.astype(float)
 
     def _opening_values(self) -> np.ndarray:
-        self.delta_now.Set(self.opening(), definedon=self.region)
+        self.delta_now.Set(self._solution_cfs()["opening"], definedon=self.region)
         return self.delta_now.vec.FV().NumPy().copy()
 
     def force(self) -> float:
@@ -330,7 +353,7 @@ class AdhesionProblem:
         since the last accepted step with peak/2 (points below the peak) or (separation -
         peak)/8 (softening points), so that both the peak and the softening are resolved."""
         law = self.law
-        self._scratch.Set(self.separation(), definedon=self.region)
+        self._scratch.Set(self._solution_cfs()["separation"], definedon=self.region)
         e = self._scratch.vec.FV().NumPy()
         before = self.e_ref.vec.FV().NumPy()
         lo = np.minimum(e, before)
@@ -341,28 +364,28 @@ class AdhesionProblem:
         w = self.field.volume_weight()
         integ = lambda cf: ng.Integrate((w * cf) * ng.ds(definedon=self.region, intrules=self.rules),
                                         self.model.mesh)
-        g = self.opening()
+        g = self._solution_cfs()["opening"]
         contact = integ(ng.IfPos(-g, 1.0, 0.0))
         bonded = integ(self.b)
         damaged = integ(self.b * ng.IfPos(self.m - law.peak_opening, 1.0, 0.0))
         open_bonded = integ(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
-                            * ng.IfPos(law.separation_opening - self.separation(), 1.0, 0.0))
+                            * ng.IfPos(law.separation_opening - self._solution_cfs()["separation"], 1.0, 0.0))
         dissipated = integ(dissipated_energy_density(law, self.m, self.b))
         return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
     def commit(self) -> None:
         """Accept the converged state: update damage history and bonds."""
-        self.delta_now.Set(self.opening(), definedon=self.region)
+        self.delta_now.Set(self._solution_cfs()["opening"], definedon=self.region)
         delta = self.delta_now.vec.FV().NumPy()
         m = self.m.vec.FV().NumPy()
         b = self.b.vec.FV().NumPy()
         if self.config.cohesive.activation == "contact":
             self._bond(delta <= 1e-12)
         if self.config.cohesive.activation != "none":
-            self._scratch.Set(self.separation(), definedon=self.region)
+            self._scratch.Set(self._solution_cfs()["separation"], definedon=self.region)
             e = self._scratch.vec.FV().NumPy()
             np.maximum(m, np.where(b > 0, e, 0.0), out=m)
-        self.e_ref.Set(self.separation(), definedon=self.region)
+        self.e_ref.Set(self._solution_cfs()["separation"], definedon=self.region)
 
     def save(self):
         vec = self.field.gfu.vec.CreateVector()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -50,6 +51,8 @@ class DirectSolver:
         self.candidates = list(INVERSES) if inverse == "auto" else [inverse]
         self.check_tol = check_tol
         self.factorizations = 0
+        # wall time (s) spent per kind of work, for benchmarks
+        self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
 
     @property
     def name(self) -> str:
@@ -62,9 +65,13 @@ class DirectSolver:
         while self.candidates:
             name = self.candidates[0]
             try:
+                t0 = time.perf_counter()
                 inv = mat.Inverse(freedofs, inverse=name)
+                t1 = time.perf_counter()
                 self.factorizations += 1
                 out.data = inv * rhs
+                self.timings["factor"] += t1 - t0
+                self.timings["solve"] += time.perf_counter() - t1
                 x = out.FV().NumPy()
                 if np.all(np.isfinite(x)):
                     check.data = mat * out - rhs
@@ -106,7 +113,9 @@ def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_itera
     u0 = gfu.vec.CreateVector()
 
     def merit() -> float:
+        t0 = time.perf_counter()
         form.Apply(gfu.vec, res)
+        linear.timings["residual"] += time.perf_counter() - t0
         r = res.FV().NumPy()
         m = float(np.max(np.abs(weights[free] * r[free]))) if free.any() else 0.0
         return m if math.isfinite(m) else math.inf
@@ -120,7 +129,9 @@ def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_itera
             break
         if not math.isfinite(m):
             return NewtonResult(False, it, m, "not_finite", linear.factorizations - start)
+        t0 = time.perf_counter()
         form.AssembleLinearization(gfu.vec)
+        linear.timings["assemble"] += time.perf_counter() - t0
         if not linear.solve(form.mat, freedofs, res, du):
             return NewtonResult(False, it, m, "singular", linear.factorizations - start)
         u0.data = gfu.vec

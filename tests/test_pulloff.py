@@ -1,0 +1,154 @@
+"""Pull-off physics against analytic limits, symmetry equivalence and cohesive-shape
+independence (issue 3). Regimes are stated per test; the slow cases run with ``-m slow``.
+
+Units: mm, N, MPa. E* = 4 mu (incompressible plane-strain modulus).
+"""
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from ngrve.adhesion import AdhesionProblem
+from ngrve.config import load_config
+from ngrve.meshing import build_mesh
+from ngrve.runtime import task_manager
+from ngrve.simulate import simulate
+
+W = 3.0e-4  # N/mm, work of adhesion of every preset
+
+
+def _run(*overrides):
+    return simulate(load_config(None, list(overrides)), output="")
+
+
+def _isolated_pillar(sigma, n, mu=0.005, extra=()):
+    """One sharp-rimmed pillar (a = 0.07 mm) on an axisymmetric cell of radius 20 a and
+    thickness 20 a, touching only with its top (preload 1e-4 of the pull-off scale);
+    K = 10 sigma^2 / (2 w), so that delta0 = deltaf / 10."""
+    return _run("geometry.cell=axisym", "geometry.spacing_is=pitch", "geometry.spacing=2.67",
+                "geometry.rim_fillet=0",
+                "geometry.substrate_thickness=1.4", f"material.shear_modulus={mu}",
+                "cohesive.preset=none", f"cohesive.strength={sigma}",
+                f"cohesive.stiffness={10 * sigma**2 / (2 * W)}", f"mesh.elements_per_radius={n}",
+                f"loading.preload={1e-4 * sigma * math.pi * 0.07**2}", *extra)
+
+
+def test_strength_limit_flat_punch():
+    """Cohesive zone much longer than the pillar: E* w / sigma^2 = 6 mm = 86 a, so the whole
+    top reaches sigma together and F -> sigma pi a^2 (within 3%)."""
+    sim = _isolated_pillar(sigma=0.001, n=10, extra=("cohesive.stiffness=5",))
+    strength = 0.001 * math.pi * 0.07**2
+    assert sim.result.completed, sim.result.reason
+    assert sim.result.pull_off_force == pytest.approx(strength, rel=0.03)
+
+
+def test_kendall_approached_from_below():
+    """Small strains (mu = 0.5 MPa, w / (E* a) = 2e-3): as the cohesive zone shortens from
+    l = E* w / sigma^2 = 0.14 a to 0.0175 a (< a/50) the pull-off rises towards Kendall's
+    sqrt(8 pi E* w a^3), from below, and ends within 10% of it."""
+    kendall = math.sqrt(8 * math.pi * 2.0 * W * 0.07**3)
+    forces = [_isolated_pillar(sigma, n=40, mu=0.5, extra=("loading.max_step=0.0002",))
+              .result.pull_off_force for sigma in (0.25, 0.7)]
+    assert forces[0] < forces[1]
+    assert forces[0] < kendall
+    assert forces[1] == pytest.approx(kendall, rel=0.10)
+
+
+def test_hertz_frictionless_sphere():
+    """No adhesion, sphere R = 20 mm (hemispherical cap), indentation up to 0.02 mm, so
+    a = sqrt(R d) <= 0.63 mm = 0.032 R: F = 4/3 E* R^1/2 d^3/2 within 3% for d >= 0.004 mm."""
+    sim = _run("geometry.model=probe", "geometry.probe_radius=20", "geometry.probe_height=20",
+               "cohesive.activation=none", "loading.indentation=0.02", "loading.preload=0",
+               "mesh.elements_per_radius=3", "loading.max_step=0.004")
+    h = sim.result.history
+    d = np.array([-r.displacement for r in h if r.phase == "compress"])
+    F = np.array([-r.force for r in h if r.phase == "compress"])
+    E_star = 4 * 0.005
+    sel = d >= 0.004
+    ratio = F[sel] / (4 / 3 * E_star * math.sqrt(20) * d[sel] ** 1.5)
+    assert sel.sum() >= 4
+    assert np.all(np.abs(ratio - 1) < 0.03), ratio
+    # no adhesion, no tension beyond round-off
+    assert sim.result.pull_off_force < 1e-6 * -sim.result.max_compression_force
+
+
+@pytest.fixture(scope="module")
+def cell_forces():
+    """Force per pillar of the three exact cells at a compression and a tension state."""
+    out = {}
+    for cell in ("wedge", "triangle", "periodic"):
+        cfg = load_config(None, [f"geometry.cell={cell}", "mesh.elements_per_radius=5"])
+        with task_manager(cfg.solver.threads):
+            problem = AdhesionProblem(cfg, build_mesh(cfg))
+            forces = []
+            d = 0.0
+            for target in (-0.004, -0.008, -0.004, 0.004, 0.012):
+                for d in np.linspace(d, target, int(round(abs(target - d) / 0.001)) + 1)[1:]:
+                    problem.set_grip(d)
+                    result = problem.solve()
+                    assert result.converged, (cell, d, result)
+                    problem.commit()
+                forces.append(problem.force_per_unit())
+        out[cell] = np.array(forces)
+    return out
+
+
+@pytest.mark.parametrize("cell", ["triangle", "periodic"])
+def test_symmetry_cells_agree(cell_forces, cell):
+    """Wedge (1/12), triangle (1/2) and periodic (1) cells: same force per pillar within 1% in
+    tension after a compression cycle (their meshes differ, so not to round-off). The
+    compression states are not compared here: at 5 elements along the radius the contact on the
+    rounded rim (fillet 7 um, half an element) is resolved differently by each mesh (periodic vs
+    wedge: 1.3% at 4 um indentation); the pull-off comparison is the slow test below."""
+    np.testing.assert_allclose(cell_forces[cell][3:], cell_forces["wedge"][3:], rtol=0.01)
+
+
+def test_smoothing_does_not_move_pull_off():
+    """Nominal configuration, axisymmetric cell: rounding the kinks over 5% of delta0 (the
+    default) against 1% moves the pull-off force by less than 0.5%."""
+    forces = [_run("geometry.cell=axisym", "mesh.elements_per_radius=20",
+                   f"cohesive.smoothing={s}").result.pull_off_force for s in (0.05, 0.01)]
+    assert forces[0] == pytest.approx(forces[1], rel=0.005)
+
+
+def test_axisym_mesh_convergence():
+    """Nominal configuration, axisymmetric cell, 10/20/40 elements along the radius: the
+    pull-off differences shrink (observed order > 0.5) and the finest two agree within 2%."""
+    F = [_run("geometry.cell=axisym", f"mesh.elements_per_radius={n}").result.pull_off_force
+         for n in (10, 20, 40)]
+    d1, d2 = abs(F[1] - F[0]), abs(F[2] - F[1])
+    assert d2 < d1
+    assert math.log(d1 / d2, 2) > 0.5
+    assert F[2] == pytest.approx(F[1], rel=0.02)
+
+
+def test_run_writes_history(tmp_path):
+    out = tmp_path / "run.h5"
+    sim = simulate(load_config(None, ["geometry.cell=axisym", "mesh.elements_per_radius=8",
+                                      f"output.file={out}"]))
+    with h5py.File(out, "r") as f:
+        assert f.attrs["complete"] == 1
+        assert f["summary/pull_off_force"][()] == pytest.approx(sim.result.pull_off_force)
+        d, F = f["history/displacement"][()], f["history/force"][()]
+        assert len(d) == sim.result.steps and F.max() == pytest.approx(sim.result.pull_off_force)
+        assert f["history/force"].attrs["units"] == "N"
+        assert "[geometry]" in f.attrs["config_toml"]
+
+
+@pytest.mark.slow
+def test_czm3_czm4_agree_nominal():
+    """The paper's criterion: czm3 and czm4 (cohesive zones 0.0089 and 0.015 mm, both below the
+    pillar radius) give pull-off forces per pillar within 10% on the nominal wedge cell."""
+    F3, F4 = (_run(f"cohesive.preset={p}", "mesh.elements_per_radius=6").result.pull_off_force
+              for p in ("czm3", "czm4"))
+    assert abs(F3 - F4) / max(F3, F4) < 0.10
+
+
+@pytest.mark.slow
+def test_symmetry_cells_pull_off():
+    """Wedge, triangle and periodic cells: same pull-off per pillar within 1% (coarse mesh)."""
+    F = [_run(f"geometry.cell={c}", "mesh.elements_per_radius=5").result.pull_off_force
+         for c in ("wedge", "triangle", "periodic")]
+    assert F[1] == pytest.approx(F[0], rel=0.01) and F[2] == pytest.approx(F[0], rel=0.01)
