@@ -96,8 +96,9 @@ class HistoryWriter:
 
 
 def read_summary(path: str | os.PathLike) -> dict:
-    """Summary figures, ``complete`` and the history arrays of a history file."""
-    with h5py.File(path, "r") as f:
+    """Summary figures, ``complete`` and the history arrays of a history file (also while the
+    run is still writing it: HDF5 file locking is bypassed for this read-only access)."""
+    with h5py.File(path, "r", locking=False) as f:
         out = {"complete": bool(f.attrs["complete"]), "config_toml": f.attrs["config_toml"]}
         out["summary"] = {k: (v[()].decode() if isinstance(v[()], bytes) else v[()])
                           for k, v in f.get("summary", {}).items()}
