@@ -42,6 +42,7 @@ from .surfaces import FlatSurface, PillarArray, lattice_centres
 log = logging.getLogger(__name__)
 
 _ALIGNED = 1e-12
+CLOSED_GAP = 1e-12  # mm: a point whose gap is at most this has touched (contact activation)
 
 
 @dataclass(frozen=True)
@@ -217,12 +218,8 @@ class AdhesionProblem:
         if act == "always":
             self._bond(np.ones(self.b.vec.size, dtype=bool))
         elif act == "contact":
-            self._bond_closed()
+            self._bond(self._opening_values() <= CLOSED_GAP)
         self.e_ref.Set(self._solution_cfs()["separation"], definedon=self.region)
-
-    def _bond_closed(self):
-        self.delta_now.Set(self._solution_cfs()["opening"], definedon=self.region)
-        self._bond(self.delta_now.vec.FV().NumPy() <= 1e-12)
 
     def _bond(self, new) -> None:
         """Bond the points ``new`` (mask) where they are now: store position and surface normal."""
@@ -374,18 +371,14 @@ class AdhesionProblem:
         return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
     def commit(self) -> None:
-        """Accept the converged state: update damage history and bonds."""
-        self.delta_now.Set(self._solution_cfs()["opening"], definedon=self.region)
-        delta = self.delta_now.vec.FV().NumPy()
-        m = self.m.vec.FV().NumPy()
-        b = self.b.vec.FV().NumPy()
-        if self.config.cohesive.activation == "contact":
-            self._bond(delta <= 1e-12)
-        if self.config.cohesive.activation != "none":
-            self._scratch.Set(self._solution_cfs()["separation"], definedon=self.region)
-            e = self._scratch.vec.FV().NumPy()
-            np.maximum(m, np.where(b > 0, e, 0.0), out=m)
+        """Accept the converged state: bond closed points, raise the damage history."""
+        act = self.config.cohesive.activation
+        if act == "contact":
+            self._bond(self._opening_values() <= CLOSED_GAP)
         self.e_ref.Set(self._solution_cfs()["separation"], definedon=self.region)
+        if act != "none":
+            m, b = self.m.vec.FV().NumPy(), self.b.vec.FV().NumPy()
+            np.maximum(m, np.where(b > 0, self.e_ref.vec.FV().NumPy(), 0.0), out=m)
 
     def save(self):
         vec = self.field.gfu.vec.CreateVector()

@@ -12,7 +12,6 @@ in MPa for lattice cells, ...) and the run's ``reason``.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 
 import h5py
@@ -104,7 +103,3 @@ def read_summary(path: str | os.PathLike) -> dict:
                           for k, v in f.get("summary", {}).items()}
         out["history"] = {k: v[()] for k, v in f["history"].items()}
     return out
-
-
-def finite_or_nan(x: float) -> float:
-    return x if math.isfinite(x) else float("nan")

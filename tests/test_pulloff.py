@@ -152,3 +152,16 @@ def test_symmetry_cells_pull_off():
     F = [_run(f"geometry.cell={c}", "mesh.elements_per_radius=5").result.pull_off_force
          for c in ("wedge", "triangle", "periodic")]
     assert F[1] == pytest.approx(F[0], rel=0.01) and F[2] == pytest.approx(F[0], rel=0.01)
+
+
+@pytest.mark.slow
+def test_jkr_sphere_peak_tension():
+    """JKR regime: sphere R = 30 mm, sigma = 0.0085 MPa, K = 1.2 N/mm^3 (delta0 = deltaf / 10):
+    Maugis lambda = 2 sigma (R / (pi w K_JKR^2))^(1/3) = 6.0 > 5 with K_JKR = 4 E* / 3, and
+    a0 = (9 pi w R^2 / (2 E*))^(1/3) = 5.76 mm = 0.19 R. Pressed to 1.1 mm (Hertz radius ~ a0),
+    then pulled: the peak tensile force is (3/2) pi w R within 5%. About 15 minutes."""
+    sim = _run("geometry.model=probe", "geometry.probe_radius=30", "geometry.probe_height=30",
+               "cohesive.preset=none", "cohesive.strength=0.0085", "cohesive.stiffness=1.204",
+               "loading.indentation=1.1", "loading.preload=0", "loading.max_step=0.02",
+               "mesh.elements_per_radius=2.5")
+    assert sim.result.pull_off_force == pytest.approx(1.5 * math.pi * W * 30, rel=0.05)
