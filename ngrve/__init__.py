@@ -4,3 +4,18 @@ Units throughout: mm, N, MPa (= N/mm^2), s; energies in N mm; adhesion energy in
 """
 
 __version__ = "0.1.0"
+
+__all__ = ["open_history", "load_config"]
+
+
+def __getattr__(name):
+    """Lazy top-level API (importing ngrve does not load NGSolve)."""
+    if name == "open_history":
+        from .results import open_history
+
+        return open_history
+    if name == "load_config":
+        from .config import load_config
+
+        return load_config
+    raise AttributeError(f"module 'ngrve' has no attribute {name!r}")

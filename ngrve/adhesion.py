@@ -380,6 +380,51 @@ class AdhesionProblem:
             m, b = self.m.vec.FV().NumPy(), self.b.vec.FV().NumPy()
             np.maximum(m, np.where(b > 0, self.e_ref.vec.FV().NumPy(), 0.0), out=m)
 
+    # --- energies ----------------------------------------------------------------------------
+    def _energy_cfs(self):
+        if not hasattr(self, "_ecfs"):
+            u, p = self.field.fields()
+            phi = interface_potential(self.law, self.opening(), self.slip2(), self.m, self.b,
+                                      self.contact_stiffness, self.shear_ratio)
+            self._ecfs = (bulk_energy(self.field, self.material, u, p).Compile(),
+                          (self.field.volume_weight() * phi).Compile())
+        return self._ecfs
+
+    def energies(self) -> tuple[float, float]:
+        """(bulk elastic energy, interface potential) of the cell, N mm. The interface potential
+        is the energy stored in the (secant-damaged) cohesive and contact springs."""
+        bulk, interface = self._energy_cfs()
+        mesh = self.model.mesh
+        return (ng.Integrate(bulk * ng.dx, mesh),
+                ng.Integrate(interface * ng.ds(definedon=self.region, intrules=self.rules), mesh))
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def _history_fields(self):
+        names = ["max_opening", "bonded", "separation_at_last_step"]
+        names += [f"bond_position_{i}" for i in range(len(self.x_bond))]
+        names += [f"bond_normal_{i}" for i in range(len(self.n_bond))]
+        return dict(zip(names, [self.m, self.b, self.e_ref, *self.x_bond, *self.n_bond]))
+
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        """Everything a restart needs, as arrays: the (u, p) coefficient vector ``solution``, the
+        grip displacement and the per-quadrature-point history."""
+        out = {"solution": self.field.gfu.vec.FV().NumPy().copy(),
+               "grip_displacement": np.array(self.grip_displacement)}
+        for name, gf in self._history_fields().items():
+            out[name] = gf.vec.FV().NumPy().copy()
+        return out
+
+    def load_checkpoint(self, data) -> None:
+        """Restore a :meth:`checkpoint` (arrays must come from the same mesh and order)."""
+        target = {"solution": self.field.gfu.vec, **{k: gf.vec for k, gf in self._history_fields().items()}}
+        for name, vec in target.items():
+            values = np.asarray(data[name])
+            if values.shape != (vec.size,):
+                raise ValueError(f"checkpoint: {name} has {values.shape} values, the problem "
+                                 f"needs {vec.size} (different mesh or order?)")
+            vec.FV().NumPy()[:] = values
+        self.grip_displacement = float(np.asarray(data["grip_displacement"]))
+
     def save(self):
         vec = self.field.gfu.vec.CreateVector()
         vec.data = self.field.gfu.vec

@@ -1,4 +1,4 @@
-"""The ``ngrve`` command line: ``ngrve mesh`` and ``ngrve run``.
+"""The ``ngrve`` command line: ``mesh``, ``run`` (and ``run --resume``), ``info``, ``plot``, ``export``.
 
 Bad input exits with status 2 and one line ``ngrve: error: KEY: reason`` on stderr, before any
 meshing starts; no traceback.
@@ -42,6 +42,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_run = sub.add_parser("run", help="run one compress-retract simulation")
     _add_config_args(p_run)
     p_run.add_argument("-o", "--output", metavar="OUT.h5", help="history file (overrides output.file)")
+    p_run.add_argument("--resume", metavar="OUT.h5", help="continue the unfinished run of OUT.h5 "
+                       "(its OUT.h5.part file) from its last snapshot; takes no config")
+
+    p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
+    p_info.add_argument("files", nargs="+", metavar="OUT.h5")
+
+    p_plot = sub.add_parser("plot", help="force-displacement curves of history files, pull-off marked")
+    p_plot.add_argument("files", nargs="+", metavar="OUT.h5")
+    p_plot.add_argument("-o", "--output", default="ngrve-plot.png", metavar="FIG.png",
+                        help="figure file (.png, .pdf, .svg; default ngrve-plot.png)")
+
+    p_export = sub.add_parser("export", help="write a stored state for ParaView (.vtu)")
+    p_export.add_argument("file", metavar="OUT.h5")
+    p_export.add_argument("--step", default="peak", help="a step number or first_contact, "
+                          "max_compression, peak, last (default peak)")
+    p_export.add_argument("-o", "--output", required=True, metavar="STATE.vtu")
     return parser
 
 
@@ -99,12 +115,21 @@ def cmd_mesh(args, out=sys.stdout) -> int:
 
 
 def cmd_run(args, out=sys.stdout) -> int:
-    from .simulate import simulate
+    from .simulate import resume, simulate
 
-    config = _load(args)
+    command_line = "ngrve " + " ".join(sys.argv[1:])
+    if args.resume:
+        if args.config or args.overrides or args.output:
+            raise ConfigError("--resume", "takes only the history file; the config is the stored one")
+        config = None
+    else:
+        config = _load(args)
     progress = _progress_bar(out)
     try:
-        sim = simulate(config, callback=progress.update if progress else None)
+        step = progress.update if progress else None
+        sim = (resume(args.resume, callback=step, command_line=command_line) if args.resume
+               else simulate(config, callback=step, command_line=command_line))
+        config = sim.config
     finally:
         if progress:
             progress.close()
@@ -123,10 +148,63 @@ def cmd_run(args, out=sys.stdout) -> int:
                   f"iterations"),
         ("end", r.reason),
         ("wall time", f"{sim.wall_seconds:.2f} s (set-up {sim.setup_seconds:.2f} s)"),
-        ("history", config.output.file),
+        ("history", sim.output or "(none)"),
     ]
     _print_rows(rows, out)
     return 0 if r.completed else 1
+
+
+def _info_row(h) -> dict[str, str]:
+    g, c = h.config.geometry, h.config.cohesive
+    model = f"{g.model}/{g.cell}" if g.model == "lattice" else f"probe/{g.probe_symmetry}"
+    s = h.summary
+    stress = s.get("apparent_pull_off_stress")
+    m = h.config.mesh
+    mesh = (f"{m.elements_in_cohesive_zone:g}/l" if m.elements_in_cohesive_zone
+            else f"{m.elements_per_radius:g}/r")
+    return {
+        "file": h.path, "complete": "yes" if h.complete else "NO",
+        "model": model, "cohesive": c.preset if c.preset != "none" else c.law,
+        "mesh": mesh, "dofs": str(s.get("dofs", h.attrs.get("dofs", ""))), "steps": str(h.steps),
+        "pull-off mN": f"{h.pull_off_force * 1e3:.5g}",
+        "stress kPa": f"{stress * 1e3:.4g}" if stress is not None else "",
+        "wall s": f"{s['wall_time_total']:.1f}" if "wall_time_total" in s else "",
+        "end": str(s.get("reason", "running or killed")),
+    }
+
+
+def cmd_info(args, out=sys.stdout) -> int:
+    from .results import open_history
+
+    rows = [_info_row(open_history(path)) for path in args.files]
+    keys = list(rows[0])
+    width = {k: max(len(k), *(len(r[k]) for r in rows)) for k in keys}
+    if len(rows) > 1:
+        print("  ".join(k.ljust(width[k]) for k in keys).rstrip(), file=out)
+    for r in rows:
+        print("  ".join(r[k].ljust(width[k]) for k in keys).rstrip(), file=out)
+    return 0
+
+
+def cmd_plot(args, out=sys.stdout) -> int:
+    from .results import open_history
+    from .viz import plot_histories
+
+    if not args.output.endswith((".png", ".pdf", ".svg")):
+        raise ConfigError("--output", f"unknown figure format of {args.output!r} (allowed: .png, .pdf, .svg)")
+    histories = [open_history(path) for path in args.files]
+    print(plot_histories(histories, args.output), file=out)
+    return 0
+
+
+def cmd_export(args, out=sys.stdout) -> int:
+    from .results import open_history
+
+    if not args.output.endswith(".vtu"):
+        raise ConfigError("--output", f"unknown export format of {args.output!r} (allowed: .vtu)")
+    state = open_history(args.file).deformed(args.step)
+    print(state.write_vtk(args.output), file=out)
+    return 0
 
 
 class _Bar:
@@ -157,7 +235,9 @@ def main(argv=None) -> int:
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        return {"mesh": cmd_mesh, "run": cmd_run}[args.command](args)
+        commands = {"mesh": cmd_mesh, "run": cmd_run, "info": cmd_info, "plot": cmd_plot,
+                    "export": cmd_export}
+        return commands[args.command](args)
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -122,7 +122,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
 
 ``[output]``
     ``file = "ngrve-run.h5"``
-        Non-empty path of the HDF5 history.
+        Non-empty path of the HDF5 history; written as ``FILE.part`` while the run goes, renamed
+        to ``FILE`` when it returns (schema in :mod:`ngrve.history`).
+    ``snapshot_every = 10``
+        >= 0 (steps); a full state (restartable) every that many steps, besides first contact,
+        maximum compression, peak pull-off and the last step; 0 = only those.
 
 Every invalid value raises :class:`~ngrve.errors.ConfigError` whose ``key`` is the dotted key
 (e.g. ``geometry.pillar_radius``) and whose one-line message states the allowed values or range.
@@ -512,11 +516,14 @@ class SolverConfig(_Section):
 
 @dataclass(frozen=True)
 class OutputConfig(_Section):
-    """Where the run writes its history."""
+    """Where the run writes its history (written as FILE.part, renamed to FILE when complete)
+    and which states it keeps as snapshots (first contact, maximum compression, peak pull-off,
+    the last, and every ``snapshot_every``-th step; 0 = only those four)."""
 
     TABLE: ClassVar[str] = "output"
 
     file: str = "ngrve-run.h5"
+    snapshot_every: int = field(default=10, metadata=_at_least(0))
 
     def _check(self) -> None:
         if not self.file.strip():

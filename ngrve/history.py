@@ -1,89 +1,285 @@
-"""HDF5 history of a run, written row by row so that it stays readable after a crash.
+"""HDF5 history of a run: written step by step, readable while it grows and after a crash.
 
-Layout (schema ``ngrve-history/0.1``): root attributes ``schema``, ``ngrve_version``,
-``ngsolve_version``, ``config_toml`` (the resolved config), ``complete`` (0 while running or
-after a crash, 1 when the run returned); group ``history`` with one dataset per
-:class:`~ngrve.protocol.StepRecord` field, one row per converged step, each with a ``units``
-attribute, flushed after every row; group ``summary`` with one scalar dataset per figure of the
-run result (``pull_off_force`` in N, ``pull_off_displacement`` in mm, ``apparent_pull_off_stress``
-in MPa for lattice cells, ...) and the run's ``reason``.
+Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attribute):
+
+- root attributes: ``schema``; ``ngrve_version``, ``ngsolve_version``, ``netgen_version``,
+  ``h5py_version``; ``git_commit`` of the ngrve source tree ("" if not a checkout); ``host``;
+  ``command_line``; ``created`` (ISO 8601, UTC); ``config_toml`` (the resolved config);
+  ``complete`` (0 while running or after a crash, 1 once the run returned); ``resumed`` (how
+  many times the run was resumed); ``force_unit_of`` ("pillar" or "probe").
+- ``history/``: one row per converged step, one dataset per :class:`~ngrve.protocol.StepRecord`
+  field (``displacement`` in mm, ``force`` in N per pillar or per probe, energies in N mm, ...),
+  all attached to the dimension scale ``history/step``, so that
+  ``xarray.open_dataset(path, engine="h5netcdf", group="history")`` reads them as one table.
+  Rows are appended and the file is flushed after every step.
+- ``summary/``: scalar datasets of the run result (``pull_off_force`` N, ``pull_off_displacement``
+  mm, ``apparent_pull_off_stress`` MPa for lattice cells, ``max_compression_force`` N,
+  ``separation_displacement`` mm, counts and wall times) and the ``reason`` the run ended.
+  Written when the run returns (also when it stops without separating).
+- ``mesh/``: the Netgen mesh as written by ``Mesh.Save`` (``netgen_vol_gz``, bytes; enough to
+  rebuild it without the builder) and, for other readers, ``vertices`` (mm), the volume
+  ``elements`` and the ``boundary_elements`` with ``boundary_names``.
+- ``snapshots/NNNN`` (NNNN = the step): the coefficient vector ``solution`` of the (u, p)
+  Taylor-Hood space (the displacement components, then the pressure), the interface history
+  per quadrature point (``max_opening``, ``bonded``, bond positions and normals) and, as
+  attributes, the ``labels`` (first_contact, max_compression, peak, every, last), the grip
+  ``displacement`` and the protocol ``state`` (JSON) from which ``ngrve run --resume`` goes on.
+  A snapshot counts once its attribute ``written`` is 1.
+
+The file is written as ``FILE.part`` and renamed to ``FILE`` when the run returns, so an existing
+``FILE`` is always a finished run; a ``.part`` file is a running, killed or failed one. HDF5 is
+flushed after every row; a process killed at any moment leaves the rows completed before.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import datetime
+import json
 import os
+import re
+import socket
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
 
 import h5py
 import numpy as np
 
 from . import __version__
-from .errors import ConfigError
+from .errors import ConfigError, NgrveError
 
-SCHEMA = "ngrve-history/0.1"
+SCHEMA = "ngrve-history/0.2"
+PART = ".part"
 
 UNITS = {
     "step": "1", "phase": "", "displacement": "mm", "force": "N", "step_size": "mm",
     "newton_iterations": "1", "factorizations": "1", "residual": "1", "wall_time": "s",
     "contact_area": "mm^2", "bonded_area": "mm^2", "damaged_area": "mm^2",
-    "dissipated_energy": "N mm", "jump": "1",
+    "dissipated_energy": "N mm", "elastic_energy": "N mm", "interface_energy": "N mm",
+    "external_work": "N mm", "jump": "1",
     "pull_off_force": "N", "pull_off_displacement": "mm", "max_compression_force": "N",
     "max_compression_displacement": "mm", "separation_displacement": "mm",
-    "apparent_pull_off_stress": "MPa", "wall_time_total": "s", "dofs": "1",
+    "apparent_pull_off_stress": "MPa", "wall_time_total": "s", "setup_time": "s", "dofs": "1",
+    "steps": "1", "rejected_steps": "1", "completed": "1", "reason": "",
+    "solution": "mm (displacement components), MPa (pressure)", "max_opening": "mm",
+    "bonded": "1", "separation_at_last_step": "mm", "grip_displacement": "mm",
+    "vertices": "mm",
 }
 
 
+class OutputError(NgrveError):
+    """The history file cannot be written (permissions, disk full, ...)."""
+
+
+def part_path(path: str | os.PathLike) -> str:
+    return os.fspath(path) + PART
+
+
+def git_commit() -> str:
+    """The commit of the ngrve source tree, if it is a git checkout ("" otherwise)."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return out.stdout.strip() if out.returncode == 0 else ""
+
+
+def _provenance(command_line: str | None) -> dict[str, str]:
+    import netgen
+    import ngsolve
+
+    return {
+        "ngrve_version": __version__, "ngsolve_version": ngsolve.__version__,
+        "netgen_version": getattr(netgen, "__version__", ""), "h5py_version": h5py.__version__,
+        "git_commit": git_commit(), "host": socket.gethostname(),
+        "command_line": command_line if command_line is not None else " ".join(sys.argv),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def mesh_datasets(mesh) -> dict[str, np.ndarray]:
+    """The mesh as arrays: Netgen's own file (gzip) and vertices / elements for other readers."""
+    with tempfile.TemporaryDirectory() as tmp:
+        name = os.path.join(tmp, "mesh.vol.gz")
+        mesh.ngmesh.Save(name)
+        vol = np.frombuffer(Path(name).read_bytes(), dtype=np.uint8)
+    vertices = np.array([v.point for v in mesh.vertices], dtype=float)
+    volume = np.array([[v.nr for v in el.vertices] for el in mesh.Elements()], dtype=np.int64)
+    from ngsolve import BND
+
+    boundary = list(mesh.Elements(BND))
+    faces = np.array([[v.nr for v in el.vertices] for el in boundary], dtype=np.int64)
+    index = np.array([el.index for el in boundary], dtype=np.int64)
+    return {"netgen_vol_gz": vol, "vertices": vertices, "elements": volume,
+            "boundary_elements": faces, "boundary_index": index}
+
+
 class HistoryWriter:
-    """Appends step records to ``path``; use as a context manager."""
+    """Writes the history of one run to ``path + ".part"``; :meth:`finish` renames it to
+    ``path``. ``resume=True`` reopens an existing ``.part`` file instead (see
+    :meth:`truncate`). Use as a context manager."""
 
-    def __init__(self, path: str | os.PathLike, config, record_type):
+    def __init__(self, path: str | os.PathLike, config, record_type, mesh=None,
+                 command_line: str | None = None, resume: bool = False):
         self.path = os.fspath(path)
+        self.part = part_path(self.path)
+        self.fields = [fl.name for fl in dataclasses.fields(record_type)]
+        self._record_type = record_type
+        self.file = None
         try:
-            self.file = h5py.File(self.path, "w")
+            if resume:
+                self.file = h5py.File(self.part, "r+")
+                self.file.attrs["resumed"] = int(self.file.attrs.get("resumed", 0)) + 1
+                self.file.attrs["complete"] = 0
+            else:
+                Path(self.part).unlink(missing_ok=True)
+                self.file = h5py.File(self.part, "w")
+                self._create(config, mesh, command_line)
+            self.file.flush()
         except OSError as exc:
-            raise ConfigError("output.file", f"cannot write {self.path!r}: {exc}") from None
-        import ngsolve
+            self.close()
+            raise ConfigError("output.file", f"cannot write {self.part!r}: {_why(exc)}") from None
 
+    def _create(self, config, mesh, command_line) -> None:
         f = self.file
         f.attrs["schema"] = SCHEMA
-        f.attrs["ngrve_version"] = __version__
-        f.attrs["ngsolve_version"] = ngsolve.__version__
+        for key, value in _provenance(command_line).items():
+            f.attrs[key] = value
         f.attrs["config_toml"] = config.to_toml()
         f.attrs["complete"] = 0
-        self.fields = [fl.name for fl in dataclasses.fields(record_type)]
+        f.attrs["resumed"] = 0
+        f.attrs["force_unit_of"] = "pillar" if config.geometry.model == "lattice" else "probe"
         group = f.create_group("history")
+        step = None
         for name in self.fields:
-            kind = record_type.__annotations__[name]
+            kind = self._record_type.__annotations__[name]
             dtype = h5py.string_dtype() if kind in ("str", str) else (
                 "i8" if kind in ("int", int, "bool", bool) else "f8")
             ds = group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
             ds.attrs["units"] = UNITS.get(name, "")
-        f.flush()
+            if name == "step":
+                ds.make_scale("step")
+                step = ds
+        for name in self.fields:
+            if name != "step" and step is not None:
+                group[name].dims[0].attach_scale(step)
+        if mesh is not None:
+            m = f.create_group("mesh")
+            for key, data in mesh_datasets(mesh).items():
+                ds = m.create_dataset(key, data=data)
+                if key in UNITS:
+                    ds.attrs["units"] = UNITS[key]
+            m.attrs["boundary_names"] = json.dumps(list(mesh.GetBoundaries()))
+            m.attrs["dim"] = mesh.dim
+        f.create_group("snapshots")
+
+    # --- writing ------------------------------------------------------------------------------
+    def _guard(self, what, fn):
+        try:
+            return fn()
+        except OSError as exc:
+            raise OutputError(f"output.file: cannot write {what} to {self.part!r}: {_why(exc)}") from None
+
+    def set_attributes(self, **attrs) -> None:
+        def write():
+            for key, value in attrs.items():
+                self.file.attrs[key] = value
+            self.file.flush()
+        self._guard("attributes", write)
 
     def append(self, record) -> None:
-        group = self.file["history"]
-        for name in self.fields:
-            ds = group[name]
-            n = ds.shape[0]
-            ds.resize((n + 1,))
-            value = getattr(record, name)
-            ds[n] = int(value) if isinstance(value, bool) else value
-        self.file.flush()
+        def write():
+            group = self.file["history"]
+            for name in self.fields:
+                ds = group[name]
+                n = ds.shape[0]
+                ds.resize((n + 1,))
+                value = getattr(record, name)
+                ds[n] = int(value) if isinstance(value, bool) else value
+            self.file.flush()
+        self._guard(f"step {record.step}", write)
 
-    def finish(self, summary: dict) -> None:
-        group = self.file.require_group("summary")
-        for key, value in summary.items():
-            if isinstance(value, (bool, np.bool_)):
-                value = int(value)
-            ds = group.create_dataset(key, data=value)
-            if key in UNITS:
-                ds.attrs["units"] = UNITS[key]
-        self.file.attrs["complete"] = 1
-        self.file.flush()
+    def snapshot(self, step: int, labels: list[str], arrays: dict[str, np.ndarray],
+                 state: dict | None = None, exclusive: bool = False) -> None:
+        """Write (or extend the labels of) the snapshot of ``step``; ``exclusive`` takes the
+        labels off every other snapshot (there is one peak and one last state)."""
+        def write():
+            snaps = self.file["snapshots"]
+            name = f"{step:04d}"
+            if exclusive:
+                for other in snaps:
+                    if other != name and snaps[other].attrs.get("written", 0):
+                        old = set(json.loads(snaps[other].attrs["labels"]))
+                        if old & set(labels):
+                            if old <= set(labels):
+                                del snaps[other]  # kept for nothing else
+                            else:
+                                snaps[other].attrs["labels"] = json.dumps(sorted(old - set(labels)))
+            if name in snaps and snaps[name].attrs.get("written", 0):
+                old = json.loads(snaps[name].attrs["labels"])
+                snaps[name].attrs["labels"] = json.dumps(sorted(set(old) | set(labels)))
+                self.file.flush()
+                return
+            if name in snaps:
+                del snaps[name]
+            g = snaps.create_group(name)
+            for key, data in arrays.items():
+                ds = g.create_dataset(key, data=data)
+                if key in UNITS:
+                    ds.attrs["units"] = UNITS[key]
+            g.attrs["step"] = step
+            g.attrs["labels"] = json.dumps(sorted(set(labels)))
+            g.attrs["displacement"] = float(np.asarray(arrays.get("grip_displacement", np.nan)))
+            g.attrs["state"] = json.dumps(state or {})
+            g.attrs["written"] = 1
+            self.file.flush()
+        self._guard(f"snapshot {step}", write)
+
+    def truncate(self, rows: int) -> None:
+        """Keep the first ``rows`` history rows and the snapshots of those steps (resume)."""
+        def write():
+            group = self.file["history"]
+            for name in self.fields:
+                group[name].resize((rows,))
+            snaps = self.file["snapshots"]
+            for name in list(snaps):
+                if int(name) >= rows or not snaps[name].attrs.get("written", 0):
+                    del snaps[name]
+            if "summary" in self.file:
+                del self.file["summary"]
+            self.file.flush()
+        self._guard("the resumed history", write)
+
+    def finish(self, summary: dict) -> str:
+        """Write the summary, mark the file complete and rename it to its final name."""
+        def write():
+            group = self.file.require_group("summary")
+            for key, value in summary.items():
+                if isinstance(value, (bool, np.bool_)):
+                    value = int(value)
+                if key in group:
+                    del group[key]
+                ds = group.create_dataset(key, data=value)
+                if key in UNITS:
+                    ds.attrs["units"] = UNITS[key]
+            self.file.attrs["complete"] = 1
+            self.file.flush()
+            self.file.close()
+            self.file = None
+            os.replace(self.part, self.path)
+        self._guard("the summary", write)
+        return self.path
 
     def close(self) -> None:
         if self.file:
-            self.file.close()
+            try:
+                self.file.close()
+            except OSError:
+                pass
             self.file = None
 
     def __enter__(self):
@@ -94,12 +290,8 @@ class HistoryWriter:
         return False
 
 
-def read_summary(path: str | os.PathLike) -> dict:
-    """Summary figures, ``complete`` and the history arrays of a history file (also while the
-    run is still writing it: HDF5 file locking is bypassed for this read-only access)."""
-    with h5py.File(path, "r", locking=False) as f:
-        out = {"complete": bool(f.attrs["complete"]), "config_toml": f.attrs["config_toml"]}
-        out["summary"] = {k: (v[()].decode() if isinstance(v[()], bytes) else v[()])
-                          for k, v in f.get("summary", {}).items()}
-        out["history"] = {k: v[()] for k, v in f["history"].items()}
-    return out
+def _why(exc: OSError) -> str:
+    """The operating system's reason inside an h5py error, e.g. 'Permission denied'."""
+    text = str(exc)
+    found = re.search(r"error message = '([^']*)'", text)
+    return found.group(1) if found else (exc.strerror or text)

@@ -15,11 +15,20 @@ up to ``loading.max_step``) after an easy step (<= 4 iterations). When steps col
 follow), a jump is made by pseudo-time relaxation (:meth:`AdhesionProblem.relax`), trying
 max_step/4 from a rigid-translation predictor, then from the tangent predictor, then max_step,
 and flagged in the history; if all fail the run stops and says where.
+
+The external work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated
+by the trapezoidal rule over accepted steps; with the bulk elastic energy, the interface
+potential and the dissipated cohesive energy it closes the energy balance of a path without
+jumps (a jump releases energy that a quasi-static path cannot account for).
+
+The loop state (:class:`ProtocolState`) is a flat record of numbers so that a run can be
+checkpointed after any accepted step and resumed from it (:mod:`ngrve.simulate`).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
@@ -48,7 +57,30 @@ class StepRecord:
     bonded_area: float
     damaged_area: float
     dissipated_energy: float   # N mm per pillar / per probe
+    elastic_energy: float      # N mm, bulk, per pillar / per probe
+    interface_energy: float    # N mm, stored in cohesive and contact springs
+    external_work: float       # N mm, int F dd since first contact
     jump: bool                 # reached by a jump over an unstable stretch
+
+
+@dataclass
+class ProtocolState:
+    """Where the loop stands after an accepted step (all plain numbers; see module docstring)."""
+
+    phase: str = "compress"
+    d: float = 0.0                 # mm, grip displacement of the last accepted step
+    force: float = 0.0             # N per unit
+    step: float = 0.0              # mm, next step (signed)
+    d_min: float = 0.0
+    f_min: float = 0.0
+    peak_f: float = 0.0
+    peak_d: float = 0.0
+    external_work: float = 0.0
+    steps: int = 0                 # accepted steps so far
+    rejected: int = 0
+    newton_iterations: int = 0
+    factorizations: int = 0
+    elapsed: float = 0.0           # s of protocol wall time before this (re)start
 
 
 @dataclass(frozen=True)
@@ -74,8 +106,15 @@ class RunResult:
 
 
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
-                 min_step: float | None = None) -> RunResult:
-    """Run compression and retraction on ``problem``; ``callback`` receives every accepted step."""
+                 min_step: float | None = None, state: ProtocolState | None = None,
+                 history: list[StepRecord] | None = None,
+                 on_accept: Callable[[StepRecord, ProtocolState], None] | None = None) -> RunResult:
+    """Run compression and retraction on ``problem``; ``callback`` receives every accepted step.
+
+    To resume, pass the ``state`` and ``history`` of a checkpoint together with a ``problem``
+    restored to it. ``on_accept(record, state)`` is called after every accepted step with the
+    state from which the loop would continue (for checkpoints).
+    """
     cfg = problem.config.loading
     law = problem.law
     max_step = cfg.max_step
@@ -85,104 +124,110 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
     indentation = cfg.indentation
 
     t0 = time.perf_counter()
-    history: list[StepRecord] = []
-    rejected = newton_its = factorizations = 0
-    phase = "compress"
-    d, force = 0.0, 0.0
-    step = -max_step / 4
-    d_min, f_min = 0.0, 0.0
-    peak_f, peak_d = 0.0, 0.0
+    history = list(history or [])
+    st = state or ProtocolState(step=-max_step / 4)
+    st.steps = len(history)
     separation = float("nan")
     reason = ""
     jumped = False
     jump_attempts: list[tuple[str, float]] = []
 
-    def record(result, state, jump):
-        rec = StepRecord(len(history), phase, d, force, step, result.iterations, result.factorizations,
-                         result.residual, time.perf_counter() - t0, state.contact_area * per_unit,
+    def record(result, state, jump, f_new, d_new):
+        st.external_work += 0.5 * (st.force + f_new) * (d_new - st.d)
+        elastic, interface = problem.energies()
+        rec = StepRecord(len(history), st.phase, d_new, f_new, st.step, result.iterations,
+                         result.factorizations, result.residual,
+                         st.elapsed + time.perf_counter() - t0, state.contact_area * per_unit,
                          state.bonded_area * per_unit, state.damaged_area * per_unit,
-                         state.dissipated_energy * per_unit, jump)
+                         state.dissipated_energy * per_unit, elastic * per_unit,
+                         interface * per_unit, st.external_work, jump)
         history.append(rec)
+        st.d, st.force, st.steps = d_new, f_new, len(history)
         if callback is not None:
             callback(rec)
+        return rec
 
     while len(history) < MAX_STEPS:
         saved = problem.save()
-        d_try = d + step
-        if phase == "compress" and indentation > 0:
+        d_try = st.d + st.step
+        if st.phase == "compress" and indentation > 0:
             d_try = max(d_try, -indentation)
         problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
         result = problem.relax() if jumped else problem.solve()
-        newton_its += result.iterations
-        factorizations += result.factorizations
+        st.newton_iterations += result.iterations
+        st.factorizations += result.factorizations
         if not result.converged:
             problem.restore(saved)
-            rejected += 1
+            st.rejected += 1
             if jumped:
                 jump_attempts.pop(0)
                 if not jump_attempts:
-                    reason = (f"unstable detachment at d = {d:.6g} mm: displacement control cannot "
+                    reason = (f"unstable detachment at d = {st.d:.6g} mm: displacement control cannot "
                               f"follow it and the relaxation jumps failed ({result.reason})")
                     break
-                step = jump_attempts[0][1]
+                st.step = jump_attempts[0][1]
                 continue
-            step *= 0.5
-            if abs(step) < min_step:
-                if phase == "retract":
-                    log.info("steps collapsed at d = %.6g mm; trying a jump", d)
+            st.step *= 0.5
+            if abs(st.step) < min_step:
+                if st.phase == "retract":
+                    log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
                     jump_attempts = [("rigid", max_step / 4), ("tangent", max_step / 4),
                                      ("rigid", max_step)]
-                    step, jumped = jump_attempts[0][1], True
+                    st.step, jumped = jump_attempts[0][1], True
                     continue
-                reason = f"steps collapsed at d = {d:.6g} mm during compression ({result.reason})"
+                reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
                 break
             continue
         state = problem.state()
         f_try = problem.force_per_unit()
-        if state.opening_change > 1 and abs(step) > min_step and not jumped:
+        if state.opening_change > 1 and abs(st.step) > min_step and not jumped:
             problem.restore(saved)
-            rejected += 1
-            step *= max(0.2, 0.8 / state.opening_change)
+            st.rejected += 1
+            st.step *= max(0.2, 0.8 / state.opening_change)
             continue
-        if (phase == "compress" and indentation == 0 and f_try < -preload * (1 + PRELOAD_TOL)
-                and abs(step) > min_step):
+        if (st.phase == "compress" and indentation == 0 and f_try < -preload * (1 + PRELOAD_TOL)
+                and abs(st.step) > min_step):
             problem.restore(saved)
-            rejected += 1
-            frac = (-preload - force) / (f_try - force) if f_try != force else 0.5
-            step *= min(max(frac, 0.1), 0.95)
+            st.rejected += 1
+            frac = (-preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
+            st.step *= min(max(frac, 0.1), 0.95)
             continue
         problem.commit()
-        d, force = d_try, f_try
-        record(result, state, jumped)
+        state = problem.state()  # the figures of the committed state (damage includes this step)
+        rec = record(result, state, jumped, f_try, d_try)
         jumped = False
-        if force > peak_f:
-            peak_f, peak_d = force, d
-        if phase == "compress":
-            if force < f_min:
-                d_min, f_min = d, force
-            done = (d <= -indentation + 1e-12) if indentation > 0 else (force <= -preload * (1 - PRELOAD_TOL))
-            if done:
-                phase = "retract"
-                step = abs(step)
-                continue
+        if st.force > st.peak_f:
+            st.peak_f, st.peak_d = st.force, st.d
+        done = False
+        if st.phase == "compress":
+            if st.force < st.f_min:
+                st.d_min, st.f_min = st.d, st.force
+            if (st.d <= -indentation + 1e-12) if indentation > 0 else (st.force <= -preload * (1 - PRELOAD_TOL)):
+                st.phase = "retract"
+                st.step = abs(st.step)
         else:
-            if (d > peak_d and abs(force) <= SEPARATION_TOL * max(peak_f, -f_min)
+            if (st.d > st.peak_d and abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
                     and state.open_bonded_area == 0.0):
-                separation = d
+                separation = st.d
                 reason = "separated"
-                break
-            if d > 2 * abs(d_min) + 50 * law.separation_opening:
-                reason = f"not separated by d = {d:.6g} mm"
-                break
-        if result.iterations <= 4:
-            step = (1.5 * step) if abs(1.5 * step) <= max_step else (max_step if step > 0 else -max_step)
+                done = True
+            elif st.d > 2 * abs(st.d_min) + 50 * law.separation_opening:
+                reason = f"not separated by d = {st.d:.6g} mm"
+                done = True
+        if not done and rec.phase == st.phase and result.iterations <= 4:
+            st.step = (1.5 * st.step) if abs(1.5 * st.step) <= max_step else math.copysign(max_step, st.step)
+        if on_accept is not None:
+            on_accept(rec, st)
+        if done:
+            break
     else:
         reason = f"step limit {MAX_STEPS} reached"
 
+    st.elapsed += time.perf_counter() - t0
     return RunResult(
         completed=reason == "separated", reason=reason,
-        pull_off_force=peak_f, pull_off_displacement=peak_d,
-        max_compression_force=f_min, max_compression_displacement=d_min,
-        separation_displacement=separation, steps=len(history), rejected_steps=rejected,
-        newton_iterations=newton_its, factorizations=factorizations,
-        wall_time=time.perf_counter() - t0, history=history)
+        pull_off_force=st.peak_f, pull_off_displacement=st.peak_d,
+        max_compression_force=st.f_min, max_compression_displacement=st.d_min,
+        separation_displacement=separation, steps=len(history), rejected_steps=st.rejected,
+        newton_iterations=st.newton_iterations, factorizations=st.factorizations,
+        wall_time=st.elapsed, history=history)

@@ -2,20 +2,31 @@
 
 ``apparent_pull_off_stress`` (lattice cells) is the pull-off force per pillar over the
 hexagonal cell area per pillar, sqrt(3)/2 pitch^2 (MPa).
+
+Snapshots (:mod:`ngrve.history`) are written at the first accepted step (first contact), at the
+end of compression (maximum compression), at the peak pull-off (once the force has fallen
+below it), every ``output.snapshot_every``-th step and at the last step; each holds what
+:func:`resume` needs to continue the run from that step.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import logging
+import os
 import time
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from .adhesion import AdhesionProblem
 from .config import Config
-from .history import HistoryWriter
+from .errors import NgrveError
+from .history import HistoryWriter, part_path
 from .meshing import MeshedModel, build_mesh
-from .protocol import RunResult, StepRecord, run_protocol
+from .protocol import ProtocolState, RunResult, StepRecord, run_protocol
 from .runtime import task_manager
 
 log = logging.getLogger(__name__)
@@ -30,6 +41,7 @@ class Simulation:
     dofs: int
     setup_seconds: float
     wall_seconds: float
+    output: str = ""   # the history file ("" if none was written)
 
     @property
     def apparent_pull_off_stress(self) -> float | None:
@@ -47,18 +59,117 @@ class Simulation:
         return s
 
 
+class _Snapshots:
+    """Decides which accepted steps are kept as snapshots and writes them."""
+
+    def __init__(self, writer: HistoryWriter, problem: AdhesionProblem, every: int):
+        self.writer, self.problem, self.every = writer, problem, every
+        self.peak: tuple[int, dict, dict] | None = None
+        self.peak_written = -1
+        self.last_step = -1
+
+    def on_accept(self, rec: StepRecord, st: ProtocolState) -> None:
+        labels = []
+        if rec.step == 0:
+            labels.append("first_contact")
+        if rec.phase == "compress" and st.phase == "retract":
+            labels.append("max_compression")
+        if self.every and rec.step % self.every == 0:
+            labels.append("every")
+        state = dataclasses.asdict(st)
+        if rec.force > 0 and rec.force >= st.peak_f:
+            self.peak = (rec.step, self.problem.checkpoint(), state)
+        elif self.peak is not None and self.peak[0] > self.peak_written:
+            self._write_peak()
+        if labels:
+            self.writer.snapshot(rec.step, labels, self.problem.checkpoint(), state)
+        self.last_step = rec.step
+        self.last_state = state
+
+    def _write_peak(self) -> None:
+        step, arrays, state = self.peak
+        self.writer.snapshot(step, ["peak"], arrays, state, exclusive=True)
+        self.peak_written = step
+
+    def finish(self) -> None:
+        if self.peak is not None and self.peak[0] > self.peak_written:
+            self._write_peak()
+        if self.last_step >= 0:
+            self.writer.snapshot(self.last_step, ["last"], self.problem.checkpoint(),
+                                 self.last_state, exclusive=True)
+
+
 def simulate(config: Config, output: str | None = None,
-             callback: Callable[[StepRecord], None] | None = None) -> Simulation:
+             callback: Callable[[StepRecord], None] | None = None,
+             command_line: str | None = None) -> Simulation:
     """Run ``config``; write the history to ``output`` (default ``config.output.file``; "" = none)."""
     path = config.output.file if output is None else output
+    return _run(config, path, callback, command_line)
+
+
+def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | None = None,
+           command_line: str | None = None) -> Simulation:
+    """Continue the run whose unfinished history is ``path.part`` (or ``path`` itself if it
+    ends in ``.part``) from its last snapshot; its history rows after that step are dropped and
+    computed again."""
+    from .results import HistoryFileError, open_history
+
+    path = os.fspath(path)
+    final = path[: -len(".part")] if path.endswith(".part") else path
+    part = part_path(final)
+    if not os.path.exists(part):
+        if os.path.exists(final):
+            raise NgrveError(f"--resume: {final} is a finished run (complete = 1); nothing to resume")
+        raise NgrveError(f"--resume: neither {final} nor {part} exists")
+    h = open_history(part)
+    if not h.snapshots:
+        log.info("no snapshot in %s: starting again", part)
+        return _run(h.config, final, callback, command_line)
+    info = h.snapshots[-1]
+    arrays = h.snapshot(info.step)
+    state = ProtocolState(**json.loads(info.state))
+    rows = info.step + 1
+    records = [StepRecord(**{k: _py(h.history[k][i]) for k in StepRecord.__annotations__})
+               for i in range(rows)]
+    stored = h.mesh_vertices()
+    log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
+
+    def prepare(problem: AdhesionProblem, writer: HistoryWriter) -> None:
+        mine = np.array([v.point for v in problem.model.mesh.vertices])
+        if stored is not None and (stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)):
+            raise HistoryFileError(f"--resume: the mesh rebuilt from the stored config differs from "
+                                   f"the one in {part} (another netgen version?)")
+        problem.load_checkpoint(arrays)
+        writer.truncate(rows)
+
+    return _run(h.config, final, callback, command_line, resume=(prepare, state, records))
+
+
+def _py(value):
+    if isinstance(value, bytes):
+        return value.decode()
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _run(config: Config, path: str, callback, command_line, resume=None) -> Simulation:
     start = time.perf_counter()
-    writer = HistoryWriter(path, config, StepRecord) if path else None
+    writer = None
     try:
         with task_manager(config.solver.threads):
             model = build_mesh(config)
+            if path:
+                writer = HistoryWriter(path, config, StepRecord, mesh=model.mesh,
+                                       command_line=command_line, resume=resume is not None)
             problem = AdhesionProblem(config, model)
+            if writer:
+                writer.set_attributes(dofs=problem.field.ndof)
+            state = records = None
+            if resume is not None:
+                prepare, state, records = resume
+                prepare(problem, writer)
             setup = time.perf_counter() - start
             log.info("set-up %.2f s, %d DOFs", setup, problem.field.ndof)
+            snapshots = _Snapshots(writer, problem, config.output.snapshot_every) if writer else None
 
             def on_step(rec: StepRecord) -> None:
                 if writer:
@@ -66,9 +177,12 @@ def simulate(config: Config, output: str | None = None,
                 if callback:
                     callback(rec)
 
-            result = run_protocol(problem, on_step)
+            result = run_protocol(problem, on_step, state=state, history=records,
+                                  on_accept=snapshots.on_accept if snapshots else None)
+            if snapshots:
+                snapshots.finish()
         sim = Simulation(config, model, problem, result, problem.field.ndof, setup,
-                         time.perf_counter() - start)
+                         time.perf_counter() - start, path)
         if writer:
             writer.finish(sim.summary())
         return sim

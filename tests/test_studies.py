@@ -26,3 +26,15 @@ def test_benchmark_run_fast():
         parts = r["assemble"] + r["factor"] + r["solve"] + r["residual"]
         assert 0 < parts <= r["protocol"] * 1.01
         assert r["factorizations"] >= r["newton"] > 0
+
+
+def test_benchmark_history_fast():
+    """Writer cost is measured; SIGKILLed runs leave consistent files; a resume matches."""
+    report = _load("benchmark_history").main(["--fast", "--kills", "2"])
+    for c in report["costs"]:
+        assert 0 < c["writer_s"] < c["total_s"]
+        assert c["size_kB"] > 0
+    assert report["costs"][2]["snapshots"] >= report["costs"][2]["steps"] - 1
+    assert report["trials"] and all(t[1] for t in report["trials"])
+    if report["resume_rel_diff"] is not None:
+        assert report["resume_rel_diff"] < 1e-3

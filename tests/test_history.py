@@ -1,0 +1,239 @@
+"""HDF5 histories (issue 4): schema round trip, xarray, crash safety under SIGKILL and resume,
+post-processing from the file alone, clear errors for bad files and unwritable outputs.
+
+The run is the nominal configuration on the axisymmetric cell at 8 elements along the radius
+(about 6 s), which reaches separation; snapshots every 5 steps.
+"""
+
+import errno
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from ngrve.config import load_config
+from ngrve.errors import NgrveError
+from ngrve.history import SCHEMA, UNITS
+from ngrve.protocol import StepRecord
+from ngrve.results import HistoryFileError, open_history
+from ngrve.simulate import simulate
+
+FAST = ["geometry.cell=axisym", "mesh.elements_per_radius=8", "output.snapshot_every=5"]
+
+
+def ngrve(*args, cwd=None, timeout=300):
+    return subprocess.run([sys.executable, "-m", "ngrve", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("history") / "run.h5"
+    sim = simulate(load_config(None, FAST + [f"output.file={path}"]))
+    assert sim.result.completed, sim.result.reason
+    return path, sim
+
+
+def test_round_trip(run):
+    path, sim = run
+    assert path.exists() and not (path.parent / (path.name + ".part")).exists()
+    h = open_history(path)
+    assert h.schema == SCHEMA and h.complete
+    assert h.config == sim.config
+    for name in StepRecord.__annotations__:
+        stored = h.history[name]
+        expected = np.array([getattr(r, name) for r in sim.result.history])
+        if stored.dtype.kind in "fi":
+            np.testing.assert_array_equal(stored, expected.astype(stored.dtype))
+        else:
+            assert list(stored) == list(expected)
+    assert h.summary["pull_off_force"] == sim.result.pull_off_force
+    assert h.summary["apparent_pull_off_stress"] == pytest.approx(sim.apparent_pull_off_stress)
+    assert h.summary["reason"] == "separated"
+    for key in ("ngrve_version", "ngsolve_version", "netgen_version", "host", "command_line",
+                "created", "git_commit"):
+        assert key in h.attrs
+    with h5py.File(path, "r") as f:
+        for group in ("history", "summary"):
+            for name, ds in f[group].items():
+                assert "units" in ds.attrs or name == "reason", (group, name)
+                assert UNITS.get(name, "") == ds.attrs.get("units", ""), (group, name)
+
+
+def test_snapshots_and_deformed_state(run, tmp_path):
+    path, sim = run
+    h = open_history(path)
+    labels = {label: s.step for s in h.snapshots for label in s.labels}
+    assert labels["first_contact"] == 0
+    assert labels["last"] == sim.result.steps - 1
+    assert labels["peak"] == int(np.argmax(h.history["force"]))
+    assert h.history["phase"][labels["max_compression"]] == "compress"
+    assert h.history["phase"][labels["max_compression"] + 1] == "retract"
+    assert all(s.step % 5 == 0 or set(s.labels) - {"every"} for s in h.snapshots)
+
+    state = h.deformed("peak")
+    assert state.mesh.nv == sim.model.mesh.nv
+    # the grip face moved rigidly by the stored grip displacement; J = 1 on average
+    top = max(v.point[1] for v in state.mesh.vertices)
+    u_grip = state.displacement(state.mesh(0.05, top))
+    assert u_grip[1] == pytest.approx(h.history["displacement"][labels["peak"]], rel=1e-9)
+    import ngsolve as ng
+
+    volume = ng.Integrate(ng.x * ng.CF(1), state.mesh)
+    mean_J = ng.Integrate(ng.x * state.J, state.mesh) / volume
+    assert mean_J == pytest.approx(1.0, abs=1e-6)
+    out = state.write_vtk(tmp_path / "peak.vtu")
+    head = open(out, "rb").read()
+    assert b'Name="displacement"' in head and b'Name="sigma_zz"' in head
+
+
+def test_xarray_reads_history(run):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    path, sim = run
+    ds = xr.open_dataset(path, engine="h5netcdf", group="history")
+    assert ds.sizes["step"] == sim.result.steps
+    assert ds["force"].attrs["units"] == "N"
+    np.testing.assert_array_equal(ds["displacement"].values,
+                                  [r.displacement for r in sim.result.history])
+    ds.close()
+
+
+def test_energy_balance_before_first_jump(run):
+    """External work = elastic + interface + dissipated energy along the quasi-static path
+    (trapezoidal work: within 0.5% of the work at the peak)."""
+    _, sim = run
+    h = sim.result.history
+    first_jump = next((r.step for r in h if r.jump), len(h))
+    peak = max(range(first_jump), key=lambda k: h[k].force)
+    for r in h[:first_jump]:
+        stored = r.elastic_energy + r.interface_energy + r.dissipated_energy
+        assert abs(r.external_work - stored) < 5e-3 * h[peak].external_work, r
+
+
+def test_sigkill_mid_retract_then_resume(run, tmp_path):
+    """SIGKILL during the retract branch leaves a .part file that h5py opens, with complete = 0
+    and the rows of the steps done; --resume ends with the pull-off of the uninterrupted run
+    (within 0.1%)."""
+    _, sim = run
+    out = tmp_path / "killed.h5"
+    part = tmp_path / "killed.h5.part"
+    args = [a for o in FAST for a in ("--set", o)]
+    proc = subprocess.Popen([sys.executable, "-m", "ngrve", "run", *args, "-o", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    retract = 0
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        try:
+            with h5py.File(part, "r", locking=False) as f:
+                retract = int(np.sum(f["history/phase"][()] == b"retract"))
+        except (OSError, KeyError):
+            continue
+        if retract >= 10:
+            proc.send_signal(signal.SIGKILL)
+            break
+    proc.wait()
+    assert retract >= 10, "the run ended before it could be killed"
+    assert part.exists() and not out.exists()
+    with h5py.File(part, "r") as f:
+        assert f.attrs["complete"] == 0
+        rows = f["history/displacement"].shape[0]
+        assert rows >= 10
+        d = f["history/displacement"][()]
+    reference = np.array([r.displacement for r in sim.result.history])
+    np.testing.assert_allclose(d, reference[:rows], rtol=1e-9, atol=1e-12)
+    h = open_history(out)  # finds the .part file
+    assert not h.complete and h.steps == rows and "pull_off_force" not in h.summary
+
+    result = ngrve("run", "--resume", str(out))
+    assert result.returncode == 0, result.stderr
+    assert out.exists() and not part.exists()
+    resumed = open_history(out)
+    assert resumed.complete and resumed.attrs["resumed"] == 1
+    assert resumed.summary["pull_off_force"] == pytest.approx(sim.result.pull_off_force, rel=1e-3)
+    assert resumed.steps == pytest.approx(sim.result.steps, abs=2)
+
+    again = ngrve("run", "--resume", str(out))
+    assert again.returncode == 1 and "finished run" in again.stderr
+    assert len(again.stderr.strip().splitlines()) == 1
+
+
+def test_other_schema_is_refused(run, tmp_path):
+    path, _ = run
+    old = tmp_path / "old.h5"
+    shutil.copy(path, old)
+    with h5py.File(old, "r+") as f:
+        f.attrs["schema"] = "ngrve-history/0.1"
+    with pytest.raises(HistoryFileError, match=r"ngrve-history/0\.1.*reads 'ngrve-history/0\.2'"):
+        open_history(old)
+    result = ngrve("info", str(old))
+    assert result.returncode == 1
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()]
+    assert "schema" in result.stderr and "Traceback" not in result.stderr
+    not_ours = tmp_path / "other.h5"
+    with h5py.File(not_ours, "w") as f:
+        f["x"] = 1
+    with pytest.raises(HistoryFileError, match="no ngrve schema"):
+        open_history(not_ours)
+
+
+def test_info_plot_export_cli(run, tmp_path):
+    path, sim = run
+    copies = []
+    for k in range(3):
+        copies.append(tmp_path / f"run{k}.h5")
+        shutil.copy(path, copies[-1])
+    info = ngrve("info", *map(str, copies))
+    assert info.returncode == 0, info.stderr
+    lines = info.stdout.strip().splitlines()
+    assert len(lines) == 4 and lines[0].startswith("file")
+    assert f"{sim.result.pull_off_force * 1e3:.5g}" in lines[1] and "separated" in lines[1]
+    fig = tmp_path / "curves.png"
+    plot = ngrve("plot", *map(str, copies), "-o", str(fig))
+    assert plot.returncode == 0, plot.stderr
+    assert fig.stat().st_size > 10_000 and fig.read_bytes()[:4] == b"\x89PNG"
+    vtu = tmp_path / "last.vtu"
+    export = ngrve("export", str(path), "--step", "last", "-o", str(vtu))
+    assert export.returncode == 0, export.stderr
+    assert vtu.stat().st_size > 1000
+    bad = ngrve("export", str(path), "--step", "3", "-o", str(vtu))
+    assert bad.returncode == 1 and "no snapshot of step 3" in bad.stderr
+
+
+def test_unwritable_output_is_one_line(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = ngrve("run", "--set", "geometry.cell=axisym", "-o", str(blocker / "run.h5"))
+    assert result.returncode == 2
+    assert result.stderr.strip().startswith("ngrve: error: output.file: cannot write")
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_disk_full_stops_with_one_line(tmp_path, monkeypatch):
+    """An ENOSPC from HDF5 while a row is flushed stops the run with an OutputError that names
+    output.file; the rows written before stay readable."""
+    real_flush = h5py.File.flush
+    calls = {"n": 0}
+
+    def flush(self):
+        calls["n"] += 1
+        if calls["n"] > 12:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_flush(self)
+
+    monkeypatch.setattr(h5py.File, "flush", flush)
+    out = tmp_path / "full.h5"
+    with pytest.raises(NgrveError, match="output.file: cannot write step .*no space left|"
+                                         "output.file: cannot write step .*No space left"):
+        simulate(load_config(None, FAST + [f"output.file={out}"]))
+    monkeypatch.setattr(h5py.File, "flush", real_flush)
+    h = open_history(out)
+    assert not h.complete and h.steps >= 5
+    assert os.path.basename(h.path) == "full.h5.part"
