@@ -95,6 +95,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         mm, >= 0; probe: radius of the refined contact zone around the probe's apex; 0 =
         automatic (1.25 x the largest of the Hertz contact radius at the indentation or preload
         and the JKR zero-load contact radius, capped at 0.8 x the grip radius).
+    ``build = "netgen"``
+        ``"netgen"`` (each cell meshed by Netgen, curved to the element order) |
+        ``"wedge_images"`` (lattice wedge, triangle, periodic: the wedge's Netgen mesh and its
+        mirror images, straight-sided, so that every cell is discretised alike; the periodic
+        cell is then the hexagonal one-pillar cell, periodic in a1, a2 and a2 - a1).
 
 ``[loading]``
     ``initial_gap = 0.071``
@@ -110,7 +115,13 @@ are not numbers; a float is accepted where an integer is expected only if it is 
 
 ``[solver]``
     ``method = "arclength"``
-        ``"displacement"`` | ``"arclength"`` | ``"dynamic"``.
+        ``"displacement"`` (grip-displacement steps; unstable detachments are jumped by
+        pseudo-time relaxation and flagged) | ``"arclength"`` (displacement steps until the
+        retract branch softens, then path-following with the grip displacement as unknown;
+        follows snap-backs) | ``"dynamic"`` (reserved; not available yet).
+    ``arc_constraint = "opening"``
+        ``"opening"`` (bonded-area integral of the normal opening grows by each step) |
+        ``"riks"`` (Crisfield cylinder on grip and interface displacements).
     ``inverse = "auto"``
         ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
     ``threads = 0``
@@ -168,6 +179,8 @@ PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential"]
 Activation = Literal["contact", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
+ArcConstraint = Literal["opening", "riks"]
+MeshBuild = Literal["netgen", "wedge_images"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 
 
@@ -466,6 +479,7 @@ class MeshConfig(_Section):
     grading: float = field(default=0.3, metadata=_above(0, below=1))
     max_size: float = field(default=0.0, metadata=_at_least(0, "mm"))
     contact_radius: float = field(default=0.0, metadata=_at_least(0, "mm"))
+    build: MeshBuild = "netgen"
 
     def rim_size(
         self, geometry: GeometryConfig, material: MaterialConfig, cohesive: CohesiveConfig
@@ -508,10 +522,16 @@ class SolverConfig(_Section):
     TABLE: ClassVar[str] = "solver"
 
     method: Method = "arclength"
+    arc_constraint: ArcConstraint = "opening"
     inverse: Inverse = "auto"
     threads: int = field(default=0, metadata=_at_least(0))
     newton_tol: float = field(default=1e-8, metadata=_above(0))
     max_newton: int = field(default=30, metadata=_at_least(1))
+
+    def _check(self) -> None:
+        if self.method == "dynamic":
+            raise ConfigError(self._key("method"), "'dynamic' is not available yet "
+                              "(allowed now: displacement, arclength)")
 
 
 @dataclass(frozen=True)

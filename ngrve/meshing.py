@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import ngsolve as ng
 
 from geometry import CellGeometry, lattice_cell
+from geometry.images import hexagon_vertices, image_translations, wedge_images
+from geometry.lattice import PillarSector, PlaneCell
 from geometry.probe import ProbeGeometry, probe
 from geometry.stats import MeshStatistics, mesh_statistics
 
@@ -73,12 +75,40 @@ def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
                  max_size=m.max_size, grading=m.grading)
 
 
+def _wedge_images(config: Config):
+    """The cell of ``config`` meshed from mirror images of its wedge (mesh.build = wedge_images)."""
+    g, m = config.geometry, config.mesh
+    if g.model != "lattice" or g.cell == "axisym":
+        raise ConfigError("mesh.build", f"'wedge_images' needs a lattice wedge, triangle or periodic "
+                          f"cell, not {g.model if g.model != 'lattice' else g.cell!r} (allowed: netgen)")
+    h = m.rim_size(g, config.material, config.cohesive)
+    wedge = lattice_cell("wedge", g.pillar_radius, g.pitch, g.substrate_thickness, h,
+                         max_size=m.max_size, grading=m.grading)
+    wedge_mesh = ng.Mesh(wedge.generate_mesh())
+    if g.cell == "wedge":
+        return wedge, wedge_mesh
+    mesh = ng.Mesh(wedge_images(wedge_mesh, g.cell, g.pitch))
+    if g.cell == "triangle":
+        target = lattice_cell("triangle", g.pillar_radius, g.pitch, g.substrate_thickness, h,
+                              max_size=m.max_size, grading=m.grading)
+        return target, mesh
+    plane = PlaneCell("periodic", g.pitch, hexagon_vertices(g.pitch),
+                      (PillarSector((0.0, 0.0), 0.0, 2 * math.pi),), 1.0)
+    geometry = CellGeometry("periodic", 3, None, plane, g.pillar_radius, g.substrate_thickness, h,
+                            wedge.max_size, m.grading, {}, image_translations(g.pitch))
+    return geometry, mesh
+
+
 def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
-    """Build and mesh the geometry of ``config``; curve the mesh to the displacement order."""
+    """Build and mesh the geometry of ``config``; curve the mesh to the displacement order
+    (``mesh.build = "wedge_images"``: straight elements, see :mod:`geometry.images`)."""
     start = time.perf_counter()
-    geometry = build_geometry(config)
-    mesh = ng.Mesh(geometry.generate_mesh())
-    mesh.Curve(curve_order or config.mesh.order)
+    if config.mesh.build == "wedge_images":
+        geometry, mesh = _wedge_images(config)
+    else:
+        geometry = build_geometry(config)
+        mesh = ng.Mesh(geometry.generate_mesh())
+        mesh.Curve(curve_order or config.mesh.order)
     seconds = time.perf_counter() - start
     h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
     if isinstance(geometry, ProbeGeometry):

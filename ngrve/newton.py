@@ -87,6 +87,35 @@ class DirectSolver:
         return False
 
 
+    def factor(self, mat, freedofs, rhs):
+        """A checked inverse of ``mat`` on the free DOFs, for several right-hand sides (None if
+        every candidate failed); the check solves with ``rhs``."""
+        free = np.array(list(freedofs), dtype=bool)
+        out = rhs.CreateVector()
+        check = rhs.CreateVector()
+        while self.candidates:
+            name = self.candidates[0]
+            try:
+                t0 = time.perf_counter()
+                inv = mat.Inverse(freedofs, inverse=name)
+                self.factorizations += 1
+                self.timings["factor"] += time.perf_counter() - t0
+                out.data = inv * rhs
+                x = out.FV().NumPy()
+                if np.all(np.isfinite(x)):
+                    check.data = mat * out - rhs
+                    c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
+                    if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
+                        return inv
+                log.info("direct solver %s gave an inaccurate solve; trying the next", name)
+            except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
+                log.info("direct solver %s failed (%s); trying the next", name, exc)
+            if len(self.candidates) == 1:
+                return None
+            self.candidates.pop(0)
+        return None
+
+
 def dof_weights(space, scales: dict[int, float]) -> np.ndarray:
     """Per-DOF weights 1 / scale for the components of a compound space."""
     w = np.ones(space.ndof)

@@ -34,6 +34,8 @@ from dataclasses import asdict, dataclass, field
 from typing import Callable
 
 from .adhesion import AdhesionProblem
+from .arclength import PathConstraint
+from .arclength import step as arc_step
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +83,9 @@ class ProtocolState:
     newton_iterations: int = 0
     factorizations: int = 0
     elapsed: float = 0.0           # s of protocol wall time before this (re)start
+    mode: str = "displacement"     # "displacement" | "arclength" (path-following)
+    tau: float = 0.0               # next arc-length step (mm^3 opening / mm Riks)
+    damaged_area: float = 0.0      # mm^2 of the cell at the last accepted step
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,19 @@ class RunResult:
         d = asdict(self)
         d.pop("history")
         return d
+
+
+def _initial_tau(problem: AdhesionProblem, arc: PathConstraint, dd: float) -> float:
+    """Arc length of the first path-following step: the constraint's change along the tangent
+    for a grip step dd (opening: the opening integral; Riks: the grip step itself)."""
+    if arc.kind == "riks":
+        return dd
+    before = arc.opening_integral()
+    saved = problem.save()
+    problem.set_grip(problem.grip_displacement + dd)
+    change = arc.opening_integral() - before
+    problem.restore(saved)
+    return max(abs(change), 1e-12)
 
 
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
@@ -147,8 +165,62 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             callback(rec)
         return rec
 
+    arc = None
+    arclength = problem.config.solver.method == "arclength"
+    tau_min = 0.0
     while len(history) < MAX_STEPS:
         saved = problem.save()
+        if st.mode == "arclength":
+            if arc is None:
+                arc = PathConstraint(problem, problem.config.solver.arc_constraint)
+                if st.tau <= 0:  # first arc step: the opening change of a max_step / 4 step
+                    st.tau = _initial_tau(problem, arc, max_step / 4)
+                tau_min = st.tau * 1e-4
+            s = problem.config.solver
+            result = arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton, problem.linear)
+            st.newton_iterations += result.iterations
+            st.factorizations += result.factorizations
+            if not result.converged:
+                problem.restore(saved)
+                st.rejected += 1
+                st.tau *= 0.5
+                if st.tau < tau_min:
+                    # the discrete path breaks up (the last ligament, a few quadrature points
+                    # wide, snaps): jump as displacement control does, and flag it
+                    log.info("path-following stalled at d = %.6g mm (%s); trying a jump",
+                             st.d, result.reason)
+                    st.mode, st.tau, arc = "displacement", 0.0, None
+                    jump_attempts = [("rigid", max_step / 4), ("tangent", max_step / 4),
+                                     ("rigid", max_step)]
+                    st.step, jumped = jump_attempts[0][1], True
+                continue
+            state = problem.state()
+            d_try = problem.grip_displacement
+            if state.opening_change > 1 or abs(d_try - st.d) > max_step:
+                problem.restore(saved)
+                st.rejected += 1
+                st.tau *= max(0.2, 0.8 / max(state.opening_change, abs(d_try - st.d) / max_step))
+                continue
+            f_try = problem.force_per_unit()
+            problem.commit()
+            state = problem.state()
+            st.step = d_try - st.d
+            rec = record(result, state, False, f_try, d_try)
+            if st.force > st.peak_f:
+                st.peak_f, st.peak_d = st.force, st.d
+            done = False
+            if (abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
+                    and state.open_bonded_area == 0.0):
+                separation, reason, done = st.d, "separated", True
+            elif st.d > 2 * abs(st.d_min) + 50 * law.separation_opening:
+                reason, done = f"not separated by d = {st.d:.6g} mm", True
+            if result.iterations <= 4:
+                st.tau *= 1.5
+            if on_accept is not None:
+                on_accept(rec, st)
+            if done:
+                break
+            continue
         d_try = st.d + st.step
         if st.phase == "compress" and indentation > 0:
             d_try = max(d_try, -indentation)
@@ -194,10 +266,16 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             continue
         problem.commit()
         state = problem.state()  # the figures of the committed state (damage includes this step)
+        previous_force = st.force
         rec = record(result, state, jumped, f_try, d_try)
         jumped = False
         if st.force > st.peak_f:
             st.peak_f, st.peak_d = st.force, st.d
+        if (arclength and st.phase == "retract" and st.force > 0
+                and (state.damaged_area > st.damaged_area or st.force < previous_force)):
+            log.info("softening at d = %.6g mm: path-following from here", st.d)
+            st.mode = "arclength"
+        st.damaged_area = state.damaged_area
         done = False
         if st.phase == "compress":
             if st.force < st.f_min:

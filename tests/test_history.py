@@ -151,6 +151,7 @@ def test_sigkill_mid_retract_then_resume(run, tmp_path):
     np.testing.assert_allclose(d, reference[:rows], rtol=1e-9, atol=1e-12)
     h = open_history(out)  # finds the .part file
     assert not h.complete and h.steps == rows and "pull_off_force" not in h.summary
+    kept = h.snapshots[-1].step + 1  # rows up to the last snapshot are kept by --resume
 
     result = ngrve("run", "--resume", str(out))
     assert result.returncode == 0, result.stderr
@@ -158,7 +159,8 @@ def test_sigkill_mid_retract_then_resume(run, tmp_path):
     resumed = open_history(out)
     assert resumed.complete and resumed.attrs["resumed"] == 1
     assert resumed.summary["pull_off_force"] == pytest.approx(sim.result.pull_off_force, rel=1e-3)
-    assert resumed.steps == pytest.approx(sim.result.steps, abs=2)
+    np.testing.assert_array_equal(resumed.history["displacement"][:kept], d[:kept])
+    assert resumed.history["step"].tolist() == list(range(resumed.steps))
 
     again = ngrve("run", "--resume", str(out))
     assert again.returncode == 1 and "finished run" in again.stderr

@@ -1,0 +1,114 @@
+"""Path-following through a snap-back (issue 5): a long compliant column pulled off a flat.
+
+The column (radius a = 1 mm, length L = 10 mm, axisymmetric, mu = 0.005 MPa) rests on a rigid
+flat with a frictionless cohesive interface (shear_ratio = 0; sigma = 1e-3 MPa, K = 1 N/mm^3,
+w = 1e-4 N/mm: delta0 = 1e-3 mm, deltaf = 0.2 mm). Its grip end is held. Under uniform
+traction P (nominal) the column stretches homogeneously, P = mu (lambda - lambda^-2), and on
+the softening branch delta = deltaf - (deltaf - delta0) P / sigma, so the grip moves by
+
+    d(P) = delta(P) + L (lambda(P) - 1),
+
+which turns back after the peak (dd/dP > 0 on the softening branch) because
+L > 3 mu (deltaf - delta0) / sigma = 3 mm: a snap-back that displacement control jumps over.
+The held grip end (u_r = 0) disturbs the homogeneous state within about a of it, hence the
+tolerances below.
+"""
+
+import math
+
+import ngsolve as ng
+import numpy as np
+import pytest
+from netgen import occ
+from scipy.optimize import brentq
+
+from geometry.probe import ProbeGeometry
+from ngrve.adhesion import AdhesionProblem
+from ngrve.config import load_config
+from ngrve.meshing import MeshedModel
+from ngrve.protocol import run_protocol
+from ngrve.runtime import task_manager
+
+A, L, MU = 1.0, 10.0, 0.005
+SIGMA, K, W = 1e-3, 1.0, 1e-4
+DELTA0, DELTAF = SIGMA / K, 2 * W / SIGMA
+
+
+def _column_model(h: float) -> MeshedModel:
+    shape = occ.WorkPlane().Rectangle(A, L).Face()
+    for edge in shape.edges:
+        c = edge.center
+        if abs(c.y) < 1e-9:
+            edge.name = "interface_contact"
+            edge.maxh = h
+        elif abs(c.y - L) < 1e-9:
+            edge.name = "grip"
+        elif abs(c.x) < 1e-9:
+            edge.name = "axis"
+        else:
+            edge.name = "side"
+    geo = ProbeGeometry("axisym", 2, shape, radius=A, height=L, contact_radius=A, contact_size=h,
+                        max_size=4 * h, grading=0.3)
+    mesh = ng.Mesh(geo.generate_mesh())
+    mesh.Curve(2)
+    return MeshedModel(geo, mesh, None, h, 0.0)
+
+
+def _pull(method: str):
+    config = load_config(None, [
+        "geometry.model=probe", f"material.shear_modulus={MU}", "cohesive.preset=none",
+        f"cohesive.work={W}", f"cohesive.strength={SIGMA}", f"cohesive.stiffness={K}",
+        "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02",
+        f"solver.method={method}"])
+    with task_manager(config.solver.threads):
+        problem = AdhesionProblem(config, _column_model(h=0.125))
+        return run_protocol(problem)
+
+
+@pytest.fixture(scope="module")
+def arc():
+    return _pull("arclength")
+
+
+def _homogeneous_d(P: float) -> float:
+    lam = brentq(lambda x: MU * (x - x**-2) - P, 1.0, 10.0)
+    return DELTAF - (DELTAF - DELTA0) * P / SIGMA + L * (lam - 1)
+
+
+def test_arclength_follows_snap_back(arc):
+    h = arc.history
+    assert arc.completed, arc.reason
+    assert not any(r.jump for r in h)
+    area = math.pi * A**2
+    # uniform traction: the strength limit
+    assert arc.pull_off_force == pytest.approx(SIGMA * area, rel=0.02)
+    k_peak = max(range(len(h)), key=lambda k: h[k].force)
+    after = [r for r in h[k_peak:] if r.force > 0.05 * arc.pull_off_force]
+    d_min = min(r.displacement for r in after)
+    # the grip moved back by more than half its peak displacement while the force fell
+    assert d_min < 0.5 * h[k_peak].displacement
+    # and along the homogeneous solution (within 5% of the peak displacement)
+    for r in after[1:]:
+        P = r.force / area
+        if 0.2 < P / SIGMA < 0.9:
+            assert r.displacement == pytest.approx(_homogeneous_d(P), abs=0.05 * h[k_peak].displacement)
+
+
+def test_energy_balance_through_snap_back(arc):
+    """W_ext = elastic + interface + dissipated along the traced path, to 1% of the total
+    work; at separation all of it has been dissipated, w pi a^2."""
+    h = arc.history
+    total = max(r.external_work for r in h)
+    for r in h:
+        stored = r.elastic_energy + r.interface_energy + r.dissipated_energy
+        assert abs(r.external_work - stored) < 0.01 * total, r
+    assert h[-1].dissipated_energy == pytest.approx(W * math.pi * A**2, rel=0.01)
+
+
+def test_displacement_control_jumps_over_it():
+    """The same pull under displacement control cannot follow the snap-back: it jumps (flagged)
+    and its energy balance misses the elastic energy released in the jump."""
+    disp = _pull("displacement")
+    assert any(r.jump for r in disp.history)
+    last = disp.history[-1]
+    assert last.external_work > 1.2 * (last.elastic_energy + last.interface_energy + last.dissipated_energy)
