@@ -7,15 +7,13 @@ step of size tau (Verhoosel, Remmers and Gutierrez, IJNME 2009, in its opening f
 - ``opening``: the bonded-area integral of the normal opening grows by tau,
       c(U) = int_Gamma b g(X + u) dA,   c(U) - c(U_n) = tau   (mm^3),
   which rises monotonically through a detachment, also where the grip has to move back
-  (snap-back), so it passes turning points of d;
-- ``riks``: the Crisfield cylinder on the grip and the cohesive-zone displacements,
-      |u - u_n|_Gamma^2 + (d - d_n)^2 = tau^2   (mm^2),
-  with |v|_Gamma^2 = int_Gamma b v.v dA / int_Gamma b dA; the root that continues the previous
-  direction is taken.
+  (snap-back), so it passes turning points of d.
 
 Each iteration solves the bordered system by two back-substitutions with one factorisation:
-K_ff a = -R_f, K_ff b = -(K e)_f, dU = a + dd (b + e), and dd from the linearised constraint;
-residual backtracking as in :mod:`ngrve.newton`.
+K_ff a = -R_f, K_ff b = -(K e)_f, dU = a + dd (b + e), and dd from the linearised constraint
+g . dU = -(c - c_n - tau), g = dc/dU; residual backtracking as in :mod:`ngrve.newton`.
+(A Crisfield cylinder constraint is not offered: tried here, its predictor overshot past the
+peak of the snap-back column of the tests and the steps collapsed.)
 """
 
 from __future__ import annotations
@@ -32,7 +30,7 @@ from .newton import DirectSolver, NewtonResult
 
 log = logging.getLogger(__name__)
 
-CONSTRAINTS = ("opening", "riks")
+CONSTRAINTS = ("opening",)
 CONSTRAINT_TOL = 1e-6  # |constraint residual| / tau at convergence
 
 
@@ -57,12 +55,6 @@ class PathConstraint:
         self._value_cf = (w * p.b * p.opening()).Compile()
         self._form = ng.BilinearForm(space)
         self._form += ng.Variation((w * p.b * p.opening(u_trial)).Compile() * ds)
-        # Riks: interface mass of the displacement components (matrix), bonded weight
-        u, v = space.TnT()
-        n = p.model.mesh.dim
-        self._mass = ng.BilinearForm(space)
-        self._mass += sum(w * p.b * u[i] * v[i] for i in range(n)) * ds
-        self._area_cf = (w * p.b)
         self._ds = ds
         self.grad = p.field.gfu.vec.CreateVector()
 
@@ -70,48 +62,25 @@ class PathConstraint:
     def opening_integral(self) -> float:
         return ng.Integrate(self._value_cf * self._ds, self.problem.model.mesh)
 
-    def _bonded_area(self) -> float:
-        return max(ng.Integrate(self._area_cf * self._ds, self.problem.model.mesh), 1e-300)
-
     def begin(self) -> None:
-        """Store the start of a step (U_n, d_n, c_n); assemble the Riks metric."""
+        """Store the start of a step (U_n, d_n, c_n)."""
         p = self.problem
         self.U_n = p.field.gfu.vec.CreateVector()
         self.U_n.data = p.field.gfu.vec
         self.d_n = p.grip_displacement
         self.c_n = self.opening_integral()
-        if self.kind == "riks":
-            self._mass.Assemble()
-            self.area = self._bonded_area()
 
     def residual_and_gradient(self, tau: float, d: float) -> tuple[float, np.ndarray, float]:
-        """(constraint residual, dC/dU as numpy array, dC/dd) at the current U and d."""
+        """(constraint residual, dc/dU as numpy array, dc/dd = 0) at the current U and d."""
         p = self.problem
         U = p.field.gfu.vec
-        if self.kind == "opening":
-            self._form.Apply(U, self.grad)
-            return self.opening_integral() - self.c_n - tau, self.grad.FV().NumPy(), 0.0
-        diff = U.CreateVector()
-        diff.data = U - self.U_n
-        self.grad.data = self._mass.mat * diff
-        self.grad.FV().NumPy()[:] /= self.area
-        # the grip DOFs are part of U; their share of the metric is counted through d below
-        g = self.grad.FV().NumPy()
-        grip = p.grip_indicator.vec.FV().NumPy() != 0
-        g[grip] = 0.0
-        value = float(np.dot(g, diff.FV().NumPy())) + (d - self.d_n) ** 2 - tau * tau
-        return value, 2 * g, 2 * (d - self.d_n)
+        self._form.Apply(U, self.grad)
+        return self.opening_integral() - self.c_n - tau, self.grad.FV().NumPy(), 0.0
 
 
 def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterations: int,
-         linear: DirectSolver, direction: float = 1.0, predictor: np.ndarray | None = None,
-         min_alpha: float = 1.0 / 64) -> ArcStepResult:
-    """One constrained step of size ``tau`` from the current (converged) state.
-
-    ``direction`` (+1 / -1) is the sign of dd wanted for the first iterate when the
-    constraint alone does not fix it (Riks); ``predictor`` an optional previous increment
-    (numpy, full vector) whose direction the Riks root should continue.
-    """
+         linear: DirectSolver, min_alpha: float = 1.0 / 64) -> ArcStepResult:
+    """One constrained step of size ``tau`` from the current (converged) state."""
     p = problem
     U = p.field.gfu.vec
     free = np.array(list(p.free), dtype=bool)
@@ -131,12 +100,10 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
         p.form.Apply(U, R)
         r = R.FV().NumPy()
         m = float(np.max(np.abs(w[free] * r[free])))
-        scale = abs(tau) * (abs(tau) if constraint.kind == "riks" else 1.0)
-        return max(m, tol * abs(cval) / (CONSTRAINT_TOL * scale))
+        return max(m, tol * abs(cval) / (CONSTRAINT_TOL * abs(tau)))
 
     cval, g, gd = constraint.residual_and_gradient(tau, d)
     m = merit(cval)
-    previous_increment = predictor
     for it in range(max_iterations + 1):
         if it > 0 and m <= tol:
             p.grip_displacement = d
@@ -158,15 +125,10 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
         b.data = -1.0 * (inv * Ke)
         a_np, b_np = a.FV().NumPy(), b.FV().NumPy()
         t_np = b_np + e_np  # d U / d d along the equilibrium tangent
-        if constraint.kind == "opening":
-            denom = float(np.dot(g, t_np))
-            if abs(denom) < 1e-300:
-                break
-            dd = (-cval - float(np.dot(g, a_np))) / denom
-        else:
-            dd = _riks_root(constraint, a_np, t_np, d, tau, it, direction, previous_increment)
-            if dd is None:
-                break
+        denom = float(np.dot(g, t_np))
+        if abs(denom) < 1e-300:
+            break
+        dd = (-cval - float(np.dot(g, a_np))) / denom
         dU = a_np + dd * t_np
         U0.data = U
         d0 = d
@@ -185,52 +147,7 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
                 U.data = constraint.U_n
                 return ArcStepResult(False, it + 1, m, "line_search", linear.factorizations - start, 0.0)
         m = m_new
-        previous_increment = None
         log.debug("arc it %d merit %.3e alpha %.3g dd %.3e", it + 1, m, alpha, dd)
     U.data = constraint.U_n
     p.grip_displacement = constraint.d_n
     return ArcStepResult(False, max_iterations, m, "max_iterations", linear.factorizations - start, 0.0)
-
-
-def _riks_root(constraint: PathConstraint, a, t, d, tau, it, direction, previous):
-    """dd on the Crisfield cylinder through U + a + dd t: the root closer to the previous
-    direction (first iterate: the predictor's, or the sign ``direction``)."""
-    p = constraint.problem
-    U = p.field.gfu.vec.FV().NumPy()
-    diff = U - constraint.U_n.FV().NumPy()
-    M = constraint._mass.mat
-    grip = p.grip_indicator.vec.FV().NumPy() != 0
-
-    def norm2(x, y):
-        vx = p.field.gfu.vec.CreateVector()
-        vy = p.field.gfu.vec.CreateVector()
-        x = x.copy()
-        y = y.copy()
-        x[grip] = 0.0
-        y[grip] = 0.0
-        vx.FV().NumPy()[:] = x
-        vy.FV().NumPy()[:] = y
-        tmp = vx.CreateVector()
-        tmp.data = M * vy
-        return float(np.dot(vx.FV().NumPy(), tmp.FV().NumPy())) / constraint.area
-
-    base = diff + a
-    dd0 = d - constraint.d_n
-    A = norm2(t, t) + 1.0
-    B = 2 * (norm2(base, t) + dd0)
-    C = norm2(base, base) + dd0 * dd0 - tau * tau
-    disc = B * B - 4 * A * C
-    if disc < 0:
-        return None
-    roots = [(-B + s * math.sqrt(disc)) / (2 * A) for s in (1.0, -1.0)]
-    if it == 0 and previous is None:
-        return max(roots, key=lambda r: direction * r)
-    ref = previous if previous is not None else diff
-    ref_d = dd0 if previous is None else None
-    best = None
-    for r in roots:
-        inc = base + r * t
-        score = norm2(inc, ref) + (r + dd0) * (ref_d if ref_d is not None else direction)
-        if best is None or score > best[0]:
-            best = (score, r)
-    return best[1]

@@ -120,8 +120,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         retract branch softens, then path-following with the grip displacement as unknown;
         follows snap-backs) | ``"dynamic"`` (reserved; not available yet).
     ``arc_constraint = "opening"``
-        ``"opening"`` (bonded-area integral of the normal opening grows by each step) |
-        ``"riks"`` (Crisfield cylinder on grip and interface displacements).
+        ``"opening"``: the bonded-area integral of the normal opening grows by each arc step
+        (the only constraint so far).
     ``inverse = "auto"``
         ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
     ``threads = 0``
@@ -179,7 +179,7 @@ PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential"]
 Activation = Literal["contact", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
-ArcConstraint = Literal["opening", "riks"]
+ArcConstraint = Literal["opening"]
 MeshBuild = Literal["netgen", "wedge_images"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 

@@ -111,10 +111,8 @@ class RunResult:
 
 
 def _initial_tau(problem: AdhesionProblem, arc: PathConstraint, dd: float) -> float:
-    """Arc length of the first path-following step: the constraint's change along the tangent
-    for a grip step dd (opening: the opening integral; Riks: the grip step itself)."""
-    if arc.kind == "riks":
-        return dd
+    """Arc length of the first path-following step: the change of the opening integral along
+    the tangent for a grip step dd."""
     before = arc.opening_integral()
     saved = problem.save()
     problem.set_grip(problem.grip_displacement + dd)

@@ -17,7 +17,6 @@ tolerances below.
 import math
 
 import ngsolve as ng
-import numpy as np
 import pytest
 from netgen import occ
 from scipy.optimize import brentq

@@ -146,7 +146,7 @@ MODIFIED = {
     "cohesive": {"preset": "none", "law": "exponential", "strength": 0.0123456789012345},
     "mesh": {"elements_in_cohesive_zone": 4, "order": 3, "max_size": 0.05},
     "loading": {"preload": 0, "indentation": 1.0},
-    "solver": {"method": "displacement", "arc_constraint": "riks", "inverse": "pardiso", "threads": 4, "newton_tol": 1e-10},
+    "solver": {"method": "displacement", "inverse": "pardiso", "threads": 4, "newton_tol": 1e-10},
     "output": {"file": 'runs/"quoted" \\ back\tslash é\x01.h5'},
 }
 
@@ -370,7 +370,7 @@ INVALID = [
     ({"cohesive": {"activation": "never"}}, "cohesive.activation", "allowed: contact, always"),
     ({"solver": {"method": "riks"}}, "solver.method", "allowed: displacement, arclength, dynamic"),
     ({"solver": {"method": "dynamic"}}, "solver.method", "allowed now: displacement, arclength"),
-    ({"solver": {"arc_constraint": "dissipation"}}, "solver.arc_constraint", "allowed: opening, riks"),
+    ({"solver": {"arc_constraint": "dissipation"}}, "solver.arc_constraint", "allowed: opening"),
     ({"solver": {"inverse": "mumps"}}, "solver.inverse", "allowed: auto, sparsecholesky, pardiso"),
     # sizes and ranges
     ({"geometry": {"pillar_radius": 0}}, "geometry.pillar_radius", "> 0 mm"),
