@@ -42,6 +42,7 @@ from .surfaces import FlatSurface, PillarArray, lattice_centres
 log = logging.getLogger(__name__)
 
 _ALIGNED = 1e-12
+MIRROR_PENALTY = 1e4  # normal penalty on inclined mirror faces, in units of mu / h
 CLOSED_GAP = 1e-12  # mm: a point whose gap is at most this has touched (contact activation)
 
 
@@ -195,7 +196,7 @@ class AdhesionProblem:
         form += ng.Variation((weight * (phi + 0.5 * self.relaxation * self.drag * drift)).Compile()
                              * ng.ds(definedon=self.region, intrules=self.rules))
         if self.inclined:
-            kappa = 1e4 * self.mu / h
+            kappa = MIRROR_PENALTY * self.mu / h
             for name, normal in self.inclined.items():
                 un = sum(ni * ui for ni, ui in zip(normal, u))
                 form += ng.Variation((0.5 * kappa * weight * un * un).Compile()

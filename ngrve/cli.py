@@ -52,11 +52,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_plot.add_argument("-o", "--output", default="ngrve-plot.png", metavar="FIG.png",
                         help="figure file (.png, .pdf, .svg; default ngrve-plot.png)")
 
-    p_export = sub.add_parser("export", help="write a stored state for ParaView (.vtu)")
+    p_export = sub.add_parser("export", help="write a stored state for ParaView (.vtu) or as an "
+                              "offline webgui scene (--html)")
     p_export.add_argument("file", metavar="OUT.h5")
     p_export.add_argument("--step", default="peak", help="a step number or first_contact, "
                           "max_compression, peak, last (default peak)")
-    p_export.add_argument("-o", "--output", required=True, metavar="STATE.vtu")
+    p_export.add_argument("--html", action="store_true", help="write a self-contained HTML scene "
+                          "(Netgen webgui, viewer inlined) instead of VTK")
+    p_export.add_argument("--field", default="sigma_zz", choices=("sigma_zz", "pressure", "displacement"),
+                          help="field of the HTML scene (default sigma_zz, MPa)")
+    p_export.add_argument("-o", "--output", required=True, metavar="STATE.vtu|SCENE.html")
     return parser
 
 
@@ -199,10 +204,17 @@ def cmd_plot(args, out=sys.stdout) -> int:
 def cmd_export(args, out=sys.stdout) -> int:
     from .results import open_history
 
-    if not args.output.endswith(".vtu"):
-        raise ConfigError("--output", f"unknown export format of {args.output!r} (allowed: .vtu)")
+    wanted = ".html" if args.html else ".vtu"
+    if not args.output.endswith(wanted):
+        raise ConfigError("--output", f"{args.output!r} must end in {wanted}"
+                          + (" with --html" if args.html else " (or give --html for a scene)"))
     state = open_history(args.file).deformed(args.step)
-    print(state.write_vtk(args.output), file=out)
+    if args.html:
+        from .viz import write_scene
+
+        print(write_scene(state, args.output, field=args.field), file=out)
+    else:
+        print(state.write_vtk(args.output), file=out)
     return 0
 
 

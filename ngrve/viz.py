@@ -56,3 +56,123 @@ def plot_histories(histories, path: str | os.PathLike | None = None, ax=None):
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return path
+
+
+# --- offline webgui scenes ---------------------------------------------------------------------
+
+_SCENE_TEMPLATE = """<!DOCTYPE html>
+<html>
+<head>
+<meta charset="utf-8">
+<title>{title}</title>
+<meta name="viewport" content="width=device-width, user-scalable=no"/>
+<style>body {{ margin: 0; overflow: hidden; }}</style>
+</head>
+<body>
+<script>
+{viewer}
+</script>
+<script>
+var render_data = {data};
+const scene = new webgui.Scene();
+scene.init(document.body, render_data, {{preserveDrawingBuffer: true}});
+</script>
+</body>
+</html>
+"""
+
+
+CAMERA_TILT = 120  # degrees about x: 3D cells seen from below (the interface) and aside
+
+
+def viewer_script() -> str:
+    """The Netgen webgui viewer (``webgui.js``) shipped by the PyPI package
+    ``webgui_jupyter_widgets`` (the ``jupyter`` extra), to inline into offline scenes."""
+    try:
+        import webgui_jupyter_widgets
+    except ImportError:
+        raise RuntimeError("scene: offline scenes need the viewer of the package "
+                           "webgui_jupyter_widgets (pip install 'ngrve[jupyter]')") from None
+    path = os.path.join(os.path.dirname(webgui_jupyter_widgets.__file__), "js", "webgui.js")
+    with open(path, encoding="utf-8") as f:
+        return f.read()
+
+
+def scene_data(cf, mesh, **draw_args) -> dict:
+    """The render data of ``Draw(cf, mesh, **draw_args)`` without a Jupyter widget."""
+    import inspect
+
+    import netgen.webgui as nw
+    import ngsolve.webgui  # noqa: F401  registers the NGSolve draw types
+
+    kwargs = nw._get_draw_default_args()
+    kwargs.update(draw_args)
+    kwargs["encoding"] = "b64"
+    for t in inspect.getmro(type(cf)):
+        if t in nw._registered_draw_types:
+            return nw._registered_draw_types[t](cf, (mesh,), kwargs)
+    raise TypeError(f"scene: cannot draw a {type(cf).__name__}")
+
+
+def write_scene(state, path: str | os.PathLike, field: str = "sigma_zz",
+                deformed: bool = True, title: str | None = None) -> str:
+    """A self-contained HTML scene (viewer inlined, opens without internet) of a
+    :class:`~ngrve.results.DeformedState`: ``field`` is ``"sigma_zz"`` (MPa), ``"pressure"``
+    (MPa) or ``"displacement"`` (mm, magnitude), drawn on the deformed mesh if ``deformed``."""
+    import json
+
+    import ngsolve as ng
+
+    fields = {"sigma_zz": lambda: state.pull_stress, "pressure": lambda: state.pressure,
+              "displacement": lambda: ng.Norm(state.displacement)}
+    if field not in fields:
+        raise ValueError(f"field: unknown {field!r} (allowed: {', '.join(fields)})")
+    cf = fields[field]()
+    deformation = state.displacement
+    if state.axisymmetric:  # the meridian plane: (u_r, u_z) drawn in (x, y)
+        deformation = ng.CF((state.displacement[0], state.displacement[1], 0))
+    settings = {}
+    if not state.axisymmetric:  # look at the interface from below and aside
+        settings = {"camera": {"transformations": [{"type": "rotateX", "angle": CAMERA_TILT}]}}
+    data = scene_data(cf, state.mesh, name=field, deformation=deformation if deformed else False,
+                      settings=settings)
+    label = title or f"ngrve: {field}, step {state.snapshot.step} (d = {state.snapshot.displacement:.5g} mm)"
+    html = _SCENE_TEMPLATE.format(title=label, viewer=viewer_script(), data=json.dumps(data))
+    path = os.fspath(path)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(html)
+    return path
+
+
+def find_browser() -> str | None:
+    """A Chromium binary for headless screenshots (``chromium``, ``chromium-browser``,
+    ``google-chrome``), or None."""
+    import shutil
+
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(html: str | os.PathLike, png: str | os.PathLike, width: int = 800,
+               height: int = 600, browser: str | None = None, budget_ms: int = 8000) -> str:
+    """Render an offline scene in headless Chromium (software WebGL) and save a PNG."""
+    import subprocess
+    import tempfile
+
+    browser = browser or find_browser()
+    if browser is None:
+        raise RuntimeError("screenshot: no Chromium found (Debian: apt-get install chromium)")
+    html, png = os.path.abspath(html), os.path.abspath(png)
+    with tempfile.TemporaryDirectory() as profile:
+        cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+               "--enable-unsafe-swiftshader", "--allow-file-access-from-files",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               "--no-first-run", f"--user-data-dir={profile}", f"--window-size={width},{height}",
+               f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", f"file://{html}"]
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if done.returncode != 0 or not os.path.exists(png):
+        raise RuntimeError(f"screenshot: {browser} failed ({done.returncode}): {done.stderr[-300:]}")
+    return png
