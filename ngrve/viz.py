@@ -176,3 +176,60 @@ def screenshot(html: str | os.PathLike, png: str | os.PathLike, width: int = 800
     if done.returncode != 0 or not os.path.exists(png):
         raise RuntimeError(f"screenshot: {browser} failed ({done.returncode}): {done.stderr[-300:]}")
     return png
+
+
+# --- static pictures of stored states -----------------------------------------------------------
+
+def _section_points(state, nx: int, nz: int, x_max: float, z_max: float):
+    """Reference points of the section through the pillar centre: the meridian plane
+    (axisymmetric) or the mirror plane y = 0 of a 3D cell, 0 <= x <= x_max, 0 <= z <= z_max."""
+    import numpy as np
+
+    top = max(v.point[-1] for v in state.mesh.vertices)
+    xs = np.linspace(0.0, x_max, nx)
+    zs = np.linspace(0.0, min(top, z_max), nz)
+    X, Z = np.meshgrid(xs, zs)
+    return X, Z
+
+
+def _evaluate(state, cf, X, Z, ncomp: int):
+    import numpy as np
+
+    mesh = state.mesh
+    if state.axisymmetric:
+        pts = mesh(X.ravel(), Z.ravel())
+    else:
+        pts = mesh(X.ravel(), np.full(X.size, 1e-9), Z.ravel())
+    values = np.array(cf(pts)).reshape(X.size, -1)[:, :ncomp]
+    return values.reshape(*X.shape, ncomp)
+
+
+def plot_section(state, path: str | os.PathLike, window: float | None = None,
+                 n: int = 120, title: str | None = None) -> str:
+    """Fig. 10-style picture: the deformed section through the pillar centre, coloured by
+    sigma_zz (MPa), within ``window`` mm of the pillar axis (default: 3 pillar radii, or the
+    cell), drawn on the deformed coordinates (mm)."""
+    import numpy as np
+
+    plt = _figure_module()
+    xmax = max(v.point[0] for v in state.mesh.vertices)
+    window = min(window or xmax, xmax)
+    X, Z = _section_points(state, n, n, window * (1 - 1e-9), 1.5 * window)
+    dim = 2 if state.axisymmetric else 3
+    u = _evaluate(state, state.displacement, X, Z, dim)
+    s = _evaluate(state, state.pull_stress, X, Z, 1)[..., 0]
+    xd, zd = X + u[..., 0], Z + u[..., -1]
+    fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
+    lo, hi = np.nanpercentile(s, [2, 98])
+    mesh_plot = ax.pcolormesh(xd, zd, s, shading="gouraud", cmap="coolwarm",
+                              vmin=min(lo, -abs(hi)), vmax=max(hi, abs(lo)))
+    ax.plot(xd[0], zd[0], "k-", lw=1.0)  # the substrate's bottom face (the interface)
+    fig.colorbar(mesh_plot, ax=ax, label="Cauchy stress sigma_zz (MPa)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("r (mm)" if state.axisymmetric else "x (mm), section y = 0")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(title or f"step {state.snapshot.step}, d = {state.snapshot.displacement:.4g} mm")
+    path = os.fspath(path)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path

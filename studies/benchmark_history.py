@@ -102,8 +102,9 @@ def main(argv=None) -> int:
     ap.add_argument("--fast", action="store_true")
     ap.add_argument("--kills", type=int, default=10)
     args = ap.parse_args(argv)
+    # one thread: a resumed run then retraces the uninterrupted one exactly
     overrides = (["geometry.cell=axisym", "mesh.elements_per_radius=8"] if args.fast
-                 else ["mesh.elements_per_radius=6"])
+                 else ["mesh.elements_per_radius=6"]) + ["solver.threads=1"]
     OUT.mkdir(exist_ok=True)
     lines = ["# History writing: cost and crash safety", "",
              f"case: `{' '.join(overrides)}`; machine: {os.cpu_count()} cores", ""]

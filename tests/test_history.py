@@ -2,7 +2,7 @@
 post-processing from the file alone, clear errors for bad files and unwritable outputs.
 
 The run is the nominal configuration on the axisymmetric cell at 8 elements along the radius
-(about 6 s), which reaches separation; snapshots every 5 steps.
+(about 6 s, one thread), which reaches separation; snapshots every 5 steps.
 """
 
 import errno
@@ -24,7 +24,11 @@ from ngrve.protocol import StepRecord
 from ngrve.results import HistoryFileError, open_history
 from ngrve.simulate import simulate
 
-FAST = ["geometry.cell=axisym", "mesh.elements_per_radius=8", "output.snapshot_every=5"]
+# one thread: assembly sums in a fixed order, so a resumed run retraces the uninterrupted one
+# (with two, round-off differences can send the serrated detachment path along another branch,
+# which moves the pull-off of this coarse mesh by up to 0.3%)
+FAST = ["geometry.cell=axisym", "mesh.elements_per_radius=8", "output.snapshot_every=5",
+        "solver.threads=1"]
 
 
 def ngrve(*args, cwd=None, timeout=300):
@@ -239,3 +243,15 @@ def test_disk_full_stops_with_one_line(tmp_path, monkeypatch):
     h = open_history(out)
     assert not h.complete and h.steps >= 5
     assert os.path.basename(h.path) == "full.h5.part"
+
+
+def test_section_picture(run, tmp_path):
+    """The Fig. 10-style section of the peak state is drawn from the file alone."""
+    import matplotlib.image
+
+    from ngrve.viz import plot_section
+
+    path, _ = run
+    png = plot_section(open_history(path).deformed("peak"), tmp_path / "section.png", window=0.2)
+    img = matplotlib.image.imread(png)[..., :3]
+    assert (img.max(axis=-1) - img.min(axis=-1) > 0.2).mean() > 0.05  # coloured field drawn

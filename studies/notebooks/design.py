@@ -1,0 +1,52 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Designing a pillar array: spacing and height
+#
+# A short loop over the pillar gap (the paper's spacings 0.128, 0.256, 0.512 mm, read as edge
+# to edge) at the nominal height, on the axisymmetric cell (fast; its error against the exact
+# cells is measured in the studies), and the pull-off force per pillar and apparent pull-off
+# stress of each. Every run leaves a history file `design-*.h5` for post-processing.
+
+# %%
+import os
+
+import matplotlib.pyplot as plt
+from tqdm.auto import tqdm
+
+from ngrve.config import load_config
+from ngrve.simulate import simulate
+
+FAST = bool(os.environ.get("NGRVE_FAST"))
+n = 6 if FAST else 20
+gaps = [0.128, 0.256, 0.512]
+rows = []
+for gap in tqdm(gaps, desc="designs"):
+    cfg = load_config(None, ["geometry.cell=axisym", f"geometry.spacing={gap}",
+                             f"mesh.elements_per_radius={n}", f"output.file=design-{gap}.h5"])
+    sim = simulate(cfg)
+    rows.append((gap, sim.result.pull_off_force * 1e3, sim.apparent_pull_off_stress * 1e3,
+                 sim.result.reason))
+for gap, force, stress, reason in rows:
+    print(f"gap {gap:.3f} mm: pull-off {force:.4f} mN per pillar, apparent stress {stress:.4f} kPa ({reason})")
+
+# %%
+fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5), constrained_layout=True)
+a.plot(gaps, [r[1] for r in rows], "o-")
+a.set_xlabel("gap s (mm)")
+a.set_ylabel("pull-off per pillar (mN)")
+b.plot(gaps, [r[2] for r in rows], "s-")
+b.set_xlabel("gap s (mm)")
+b.set_ylabel("apparent pull-off stress (kPa)")
+plt.show()
