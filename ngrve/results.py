@@ -155,6 +155,57 @@ class History:
         return DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), axisymmetric)
 
 
+    def interface(self, which: int | str = "peak") -> dict[str, np.ndarray]:
+        """Per interface quadrature point of a snapshot (the history's own points): reference
+        position ``x``, ``y`` (3D) or ``r`` (axisymmetric) in mm, current ``opening`` g (mm; the
+        signed distance to the rigid surface), ``max_opening`` m (mm), ``bonded`` (0/1) and
+        ``damage`` = 1 - secant stiffness / K of the law (0 intact, 1 separated)."""
+        import ngsolve as ng
+        from ngsolve.comp import IntegrationRuleSpaceSurface
+
+        from .cohesive import make_law
+        from .surfaces import FlatSurface, PillarArray, lattice_centres
+
+        state = self.deformed(which)
+        arrays = self.snapshot(state.snapshot.step)
+        mesh, cfg = state.mesh, self.config
+        names = ("interface_contact|interface_outer" if cfg.geometry.model == "probe"
+                 else "interface_pillar|interface_backing")
+        region = mesh.Boundaries(names)
+        space = IntegrationRuleSpaceSurface(mesh, order=2 * cfg.mesh.order, definedon=region)
+        gf = ng.GridFunction(space)
+        if arrays["max_opening"].size != gf.vec.size:
+            raise HistoryFileError(f"{self.path}: interface history of snapshot {state.snapshot.step} "
+                                   f"has {arrays['max_opening'].size} points, the mesh gives {gf.vec.size}")
+        g = cfg.geometry
+        if g.model == "probe":
+            surface = FlatSurface()
+        else:
+            kind = "periodic" if g.cell == "periodic" else g.cell
+            surface = PillarArray(g.pillar_radius, g.pillar_height, lattice_centres(kind, g.pitch),
+                                  g.rim_fillet)
+        u = state.displacement
+        X = (ng.x, ng.y, ng.z)[: mesh.dim]
+        current = [X[i] + u[i] for i in range(mesh.dim)]
+        gap = surface.gap_axisymmetric(*current) if state.axisymmetric else surface.gap(*current)
+
+        def values(cf):
+            gf.Set(cf, definedon=region)
+            return gf.vec.FV().NumPy().copy()
+
+        out = {("r" if state.axisymmetric else "x"): values(ng.x)}
+        if not state.axisymmetric:
+            out["y"] = values(ng.y)
+        out["opening"] = values(gap)
+        m = np.asarray(arrays["max_opening"])
+        out["max_opening"], out["bonded"] = m, np.asarray(arrays["bonded"])
+        law = make_law(cfg.cohesive)
+        safe = np.where(m > 0, m, 1.0)
+        secant = np.where(m > 0, np.asarray(law.traction(safe)) / (law.stiffness * safe), 1.0)
+        out["damage"] = np.where(out["bonded"] > 0, np.clip(1 - secant, 0, 1), 0.0)
+        return out
+
+
 @dataclass
 class DeformedState:
     """A stored state rebuilt on its mesh (NGSolve objects; not for configs)."""

@@ -103,7 +103,7 @@ def scene_data(cf, mesh, **draw_args) -> dict:
     import inspect
 
     import netgen.webgui as nw
-    import ngsolve.webgui  # noqa: F401  registers the NGSolve draw types
+    import ngsolve.webgui  # noqa: F401  (registers the NGSolve draw types)
 
     kwargs = nw._get_draw_default_args()
     kwargs.update(draw_args)
@@ -229,6 +229,40 @@ def plot_section(state, path: str | os.PathLike, window: float | None = None,
     ax.set_xlabel("r (mm)" if state.axisymmetric else "x (mm), section y = 0")
     ax.set_ylabel("z (mm)")
     ax.set_title(title or f"step {state.snapshot.step}, d = {state.snapshot.displacement:.4g} mm")
+    path = os.fspath(path)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
+
+
+def plot_interface(history, which: int | str = "peak", path: str | os.PathLike = "interface.png") -> str:
+    """The interface at a snapshot: opening g (mm) and damage (0 intact .. 1 separated) of every
+    interface quadrature point, over the reference bottom face (3D: a map; axisymmetric:
+    against r)."""
+    import numpy as np
+
+    plt = _figure_module()
+    data = history.interface(which)
+    info = history.find_snapshot(which)
+    if "r" in data:
+        fig, (a, b) = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True, constrained_layout=True)
+        order = np.argsort(data["r"])
+        a.plot(data["r"][order], data["opening"][order] * 1e3, ".", ms=3)
+        a.set_ylabel("opening g (um)")
+        b.plot(data["r"][order], data["damage"][order], ".", ms=3, color="C3")
+        b.set_ylabel("damage")
+        b.set_xlabel("r (mm)")
+    else:
+        fig, (a, b) = plt.subplots(1, 2, figsize=(9.6, 4.2), constrained_layout=True)
+        for ax, key, label, cmap in ((a, "opening", "opening g (um)", "viridis"),
+                                     (b, "damage", "damage", "magma_r")):
+            scale = 1e3 if key == "opening" else 1.0
+            sc = ax.scatter(data["x"], data["y"], c=data[key] * scale, s=6, cmap=cmap)
+            fig.colorbar(sc, ax=ax, label=label)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (mm)")
+            ax.set_ylabel("y (mm)")
+    fig.suptitle(f"interface at step {info.step} (d = {info.displacement:.4g} mm)")
     path = os.fspath(path)
     fig.savefig(path, dpi=150)
     plt.close(fig)

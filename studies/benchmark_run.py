@@ -38,6 +38,9 @@ def measure(config) -> dict:
         "pull_off_force": result.pull_off_force, "reason": result.reason,
         "steps": result.steps, "newton": result.newton_iterations,
         "factorizations": result.factorizations,
+        # the path before softening (displacement steps), where the solver cannot pick a branch
+        "pre_softening": [(r.displacement, r.force) for r in result.history
+                          if r.phase == "compress" or r.damaged_area == 0.0],
         "mesh": t1 - t0, "setup": t2 - t1, "protocol": t3 - t2, "total": t3 - t0, **timings,
     }
 

@@ -59,12 +59,14 @@ def test_design(executed):
     lines = re.findall(r"gap ([0-9.]+) mm: pull-off ([0-9.]+) mN per pillar", out["design"])
     assert [g for g, _ in lines] == ["0.128", "0.256", "0.512"]
     assert all(0.05 < float(f) < 0.3 for _, f in lines)
-    assert len(list(folder.glob("design-*.h5"))) == 3
+    heights = re.findall(r"height ([0-9.]+) mm: pull-off ([0-9.]+) mN per pillar", out["design"])
+    assert [h for h, _ in heights] == ["0.035", "0.070", "0.140"]
+    assert len(list(folder.glob("design-*.h5"))) == 6
 
 
 def test_postprocessing(executed):
     folder, out = executed
-    assert out["postprocessing"].count("complete=True") == 4
+    assert out["postprocessing"].count("complete=True") == 7
     found = re.search(r"energy not accounted for at the end (\S+) N mm", out["postprocessing"])
     assert found
     assert (folder / "peak.vtu").exists()

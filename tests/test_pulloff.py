@@ -148,12 +148,17 @@ def test_smoothing_does_not_move_pull_off():
 
 def test_axisym_mesh_convergence():
     """Nominal configuration, axisymmetric cell, 10/20/40 elements along the radius: the
-    pull-off differences shrink (observed order > 0.5) and the finest two agree within 2%."""
+    pull-off differences shrink (observed order > 0.3) and the finest two agree within 2%.
+    Measured with path-following: 0.19031 / 0.18788 / 0.18622 mN, order 0.55 (displacement
+    control: 0.19112 / 0.18808 / 0.18635, order 0.81). At 10 elements the pull-off moves by up
+    to 0.2% with the direct solver or thread count, because round-off picks the branch through
+    the serrated detachment (0.19031 or 0.19069 mN seen), which moves the observed order
+    between 0.43 and 0.55; hence the bound 0.3."""
     F = [_run("geometry.cell=axisym", f"mesh.elements_per_radius={n}").result.pull_off_force
          for n in (10, 20, 40)]
     d1, d2 = abs(F[1] - F[0]), abs(F[2] - F[1])
     assert d2 < d1
-    assert math.log(d1 / d2, 2) > 0.5
+    assert math.log(d1 / d2, 2) > 0.3
     assert F[2] == pytest.approx(F[1], rel=0.02)
 
 

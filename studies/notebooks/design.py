@@ -41,12 +41,29 @@ for gap in tqdm(gaps, desc="designs"):
 for gap, force, stress, reason in rows:
     print(f"gap {gap:.3f} mm: pull-off {force:.4f} mN per pillar, apparent stress {stress:.4f} kPa ({reason})")
 
+# %% [markdown]
+# And the pillar height (h / 2r = 0.25, 0.5, 1) at the nominal gap.
+
 # %%
-fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5), constrained_layout=True)
+heights = [0.035, 0.070, 0.140]
+tall = []
+for height in tqdm(heights, desc="heights"):
+    cfg = load_config(None, ["geometry.cell=axisym", f"geometry.pillar_height={height}",
+                             f"mesh.elements_per_radius={n}", f"output.file=design-h{height}.h5"])
+    sim = simulate(cfg)
+    tall.append((height, sim.result.pull_off_force * 1e3, sim.result.reason))
+for height, force, reason in tall:
+    print(f"height {height:.3f} mm: pull-off {force:.4f} mN per pillar ({reason})")
+
+# %%
+fig, (a, b, c) = plt.subplots(1, 3, figsize=(12, 3.5), constrained_layout=True)
 a.plot(gaps, [r[1] for r in rows], "o-")
 a.set_xlabel("gap s (mm)")
 a.set_ylabel("pull-off per pillar (mN)")
 b.plot(gaps, [r[2] for r in rows], "s-")
 b.set_xlabel("gap s (mm)")
 b.set_ylabel("apparent pull-off stress (kPa)")
+c.plot(heights, [t[1] for t in tall], "^-")
+c.set_xlabel("pillar height h (mm)")
+c.set_ylabel("pull-off per pillar (mN)")
 plt.show()
