@@ -151,6 +151,11 @@ class History:
         pressure = ng.GridFunction(ng.H1(mesh, order=field_.order - 1), "pressure")
         pressure.vec.data = p.vec
         F = field_.deformation_gradient(u)
+        if axisymmetric:  # hoop stretch 1 + u_r / r -> 1 + du_r/dr on the axis (drawing at r = 0)
+            ur, uz = u
+            gr, gz = ng.grad(ur), ng.grad(uz)
+            hoop = ng.IfPos(ng.x - 1e-12, ur / ng.IfPos(ng.x - 1e-12, ng.x, 1.0), gr[0])
+            F = ng.CF((1 + gr[0], 0, gr[1], 0, 1 + hoop, 0, gz[0], 0, 1 + gz[1]), dims=(3, 3))
         sigma = NeoHookean(self.config.material.shear_modulus).cauchy(F, p)
         return DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), axisymmetric)
 

@@ -114,6 +114,21 @@ def scene_data(cf, mesh, **draw_args) -> dict:
     raise TypeError(f"scene: cannot draw a {type(cf).__name__}")
 
 
+def _robust_range(mesh, cf, low: float = 2.0, high: float = 98.0) -> tuple[float, float]:
+    """Colour range of ``cf`` from percentiles of its vertex values, so that the singular
+    stress at the rim corner does not wash out the picture."""
+    import numpy as np
+
+    P = np.array([v.point for v in mesh.vertices])
+    shrink = P.mean(axis=0) + (P - P.mean(axis=0)) * (1 - 1e-7)  # just inside the cell
+    values = np.array(cf(mesh(*shrink.T))).ravel()
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return 0.0, 1.0
+    lo, hi = np.percentile(values, [low, high])
+    return float(lo), float(hi if hi > lo else lo + 1e-12)
+
+
 def write_scene(state, path: str | os.PathLike, field: str = "sigma_zz",
                 deformed: bool = True, title: str | None = None) -> str:
     """A self-contained HTML scene (viewer inlined, opens without internet) of a
@@ -128,14 +143,25 @@ def write_scene(state, path: str | os.PathLike, field: str = "sigma_zz",
     if field not in fields:
         raise ValueError(f"field: unknown {field!r} (allowed: {', '.join(fields)})")
     cf = fields[field]()
-    deformation = state.displacement
-    if state.axisymmetric:  # the meridian plane: (u_r, u_z) drawn in (x, y)
-        deformation = ng.CF((state.displacement[0], state.displacement[1], 0))
+    deformation = state.displacement  # axisymmetric: (u_r, u_z) in the meridian plane (x, y)
     settings = {}
     if not state.axisymmetric:  # look at the interface from below and aside
         settings = {"camera": {"transformations": [{"type": "rotateX", "angle": CAMERA_TILT}]}}
-    data = scene_data(cf, state.mesh, name=field, deformation=deformation if deformed else False,
-                      settings=settings)
+    lo, hi = _robust_range(state.mesh, cf)
+    settings["Colormap"] = {"autoscale": False, "min": lo, "max": hi}
+    if state.axisymmetric:
+        # the 2D viewer would lift a scalar field out of the plane as "deformation": deform the
+        # mesh itself instead
+        if deformed:
+            state.mesh.SetDeformation(state.displacement)
+        try:
+            data = scene_data(cf, state.mesh, name=field, deformation=False, settings=settings,
+                              autoscale=False, min=lo, max=hi)
+        finally:
+            state.mesh.UnsetDeformation()
+    else:
+        data = scene_data(cf, state.mesh, name=field, deformation=deformation if deformed else False,
+                          settings=settings, autoscale=False, min=lo, max=hi)
     label = title or f"ngrve: {field}, step {state.snapshot.step} (d = {state.snapshot.displacement:.5g} mm)"
     html = _SCENE_TEMPLATE.format(title=label, viewer=viewer_script(), data=json.dumps(data))
     path = os.fspath(path)
