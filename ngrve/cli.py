@@ -44,6 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--resume", metavar="OUT.h5", help="continue the unfinished run of OUT.h5 "
                        "(its OUT.h5.part file) from its last snapshot; takes no config")
 
+    p_sweep = sub.add_parser("sweep", help="run the cases of a study file in parallel, one history "
+                             "file per case, plus index.csv")
+    p_sweep.add_argument("study", metavar="STUDY.toml")
+    p_sweep.add_argument("-o", "--output", required=True, metavar="FOLDER")
+    p_sweep.add_argument("--workers", type=int, help="parallel runs (default: cores / NGSolve threads)")
+
     p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
     p_info.add_argument("files", nargs="+", metavar="OUT.h5")
 
@@ -177,6 +183,26 @@ def _info_row(h) -> dict[str, str]:
     }
 
 
+def cmd_sweep(args, out=sys.stdout) -> int:
+    from .sweep import load_study, sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be >= 1, got {args.workers}")
+    cases = load_study(args.study, args.output)  # validates every case before any run
+    print(f"{len(cases)} cases -> {args.output}", file=out)
+
+    def progress(row):
+        force = row.get("pull_off_force")
+        text = f"{force * 1e3:.5g} mN" if isinstance(force, float) else row.get("reason", "")
+        print(f"  case {row['case']:3d} {row['status']:<8} {text}", file=out, flush=True)
+
+    rows = sweep(args.study, args.output, workers=args.workers, progress=progress)
+    failed = [r for r in rows if r["status"] == "failed"]
+    print(f"index: {args.output}/index.csv ({len(rows) - len(failed)} finished, {len(failed)} failed)",
+          file=out)
+    return 1 if failed else 0
+
+
 def cmd_info(args, out=sys.stdout) -> int:
     from .results import open_history
 
@@ -246,8 +272,8 @@ def main(argv=None) -> int:
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        commands = {"mesh": cmd_mesh, "run": cmd_run, "info": cmd_info, "plot": cmd_plot,
-                    "export": cmd_export}
+        commands = {"mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "info": cmd_info,
+                    "plot": cmd_plot, "export": cmd_export}
         return commands[args.command](args)
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)

@@ -1,0 +1,113 @@
+"""`ngrve sweep`: study files crossed and zipped, validated before any run; one history file per
+case and an index; finished cases skipped, a killed one resumed, a failing one recorded."""
+
+import csv
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import pytest
+
+from ngrve.errors import ConfigError
+from ngrve.results import open_history
+from ngrve.sweep import load_study, sweep
+
+BASE = """
+[base.geometry]
+cell = "axisym"
+[base.mesh]
+elements_per_radius = 6
+[base.solver]
+threads = 1
+"""
+
+
+def _study(tmp_path, text):
+    path = tmp_path / "study.toml"
+    path.write_text(BASE + text)
+    return path
+
+
+def test_product_and_zip(tmp_path):
+    study = _study(tmp_path, """
+[vary]
+"geometry.spacing" = [0.128, 0.256, 0.512]
+"geometry.pillar_height" = [0.035, 0.070]
+[zip]
+"cohesive.preset" = ["czm3", "czm4"]
+"loading.preload" = [1.2e-4, 1.0e-4]
+""")
+    cases = load_study(study, tmp_path / "out")
+    assert len(cases) == 3 * 2 * 2
+    assert {(c.values["cohesive.preset"], c.values["loading.preload"]) for c in cases} == {
+        ("czm3", 1.2e-4), ("czm4", 1.0e-4)}
+    assert len({c.path for c in cases}) == 12
+
+
+@pytest.mark.parametrize("text, key", [
+    ('[vary]\n"geometry.colour" = [1, 2]\n', "geometry.colour"),
+    ('[vary]\n"geometry.spacing" = [0.256, -1.0]\n', "geometry.spacing"),
+    ('[zip]\n"cohesive.preset" = ["czm3"]\n"loading.preload" = [1e-4, 2e-4]\n', "zip"),
+    ('[vary]\n"geometry.spacing" = 0.256\n', "vary.geometry.spacing"),
+    ('[sweep]\nworkers = 2\n', "sweep"),
+])
+def test_bad_study_is_refused_before_running(tmp_path, text, key):
+    with pytest.raises(ConfigError) as info:
+        load_study(_study(tmp_path, text), tmp_path / "out")
+    assert info.value.key == key
+    result = subprocess.run([sys.executable, "-m", "ngrve", "sweep", str(tmp_path / "study.toml"),
+                             "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert not list((tmp_path / "out").glob("*.h5")) if (tmp_path / "out").exists() else True
+
+
+def test_sweep_skips_resumes_and_records_failures(tmp_path):
+    study = _study(tmp_path, """
+[zip]
+"geometry.spacing" = [0.128, 0.256, 0.256]
+"mesh.build" = ["netgen", "netgen", "wedge_images"]
+""")
+    out = tmp_path / "out"
+    # case 2 is killed mid-run before the sweep starts: the sweep must resume it
+    cases = load_study(study, out)
+    out.mkdir()
+    args = ["--set", "geometry.cell=axisym", "--set", "mesh.elements_per_radius=6",
+            "--set", "solver.threads=1", "--set", "geometry.spacing=0.256",
+            "--set", "output.snapshot_every=5"]
+    proc = subprocess.Popen([sys.executable, "-m", "ngrve", "run", *args, "-o", cases[1].path],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    part = cases[1].path + ".part"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        try:
+            with h5py.File(part, "r", locking=False) as f:
+                if f["history/displacement"].shape[0] >= 30:
+                    proc.send_signal(signal.SIGKILL)
+                    break
+        except (OSError, KeyError):
+            continue
+    proc.wait()
+    assert open_history(cases[1].path).complete is False
+
+    rows = sweep(study, out, workers=1)
+    status = {r["case"]: r["status"] for r in rows}
+    assert status == {1: "done", 2: "resumed", 3: "failed"}
+    assert "mesh.build" in rows[2]["reason"]
+    with open(out / "index.csv") as f:
+        index = list(csv.DictReader(f))
+    assert [r["status"] for r in index] == ["done", "resumed", "failed"]
+    assert float(index[0]["pull_off_force"]) > 0 and index[0]["reason"] == "separated"
+
+    (tmp_path / "uninterrupted").mkdir()
+    fresh = sweep(_study(tmp_path / "uninterrupted", """
+[zip]
+"geometry.spacing" = [0.256]
+"output.snapshot_every" = [5]
+"""), tmp_path / "fresh", workers=1)
+    assert fresh[0]["pull_off_force"] == pytest.approx(rows[1]["pull_off_force"], rel=1e-3)
+
+    again = sweep(study, out, workers=1)
+    assert [r["status"] for r in again] == ["skipped", "skipped", "failed"]
