@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import itertools
 import logging
+import multiprocessing
 import os
 import tomllib
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -158,7 +159,10 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
         cases = [Case(c.number, c.values, _with_threads(c.config_toml, per), c.path) for c in cases]
     rows = []
     own = executor is None
-    executor = executor or ProcessPoolExecutor(max_workers=workers)
+    # spawn, not fork: a forked child of a process whose NGSolve task manager has run
+    # inherits its locks and can hang
+    executor = executor or ProcessPoolExecutor(max_workers=workers,
+                                               mp_context=multiprocessing.get_context("spawn"))
     try:
         for row in executor.map(run_case, cases):
             rows.append(row)
