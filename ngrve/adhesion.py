@@ -37,7 +37,7 @@ from .cohesive import dissipated_energy_density, effective_separation, interface
 from .config import Config
 from .hyperelastic import MixedField, NeoHookean, bulk_energy
 from .meshing import MeshedModel
-from .surfaces import FlatSurface, PillarArray, lattice_centres
+from .surfaces import rigid_surface
 
 log = logging.getLogger(__name__)
 
@@ -84,12 +84,7 @@ class AdhesionProblem:
                                 fixed=fixed, periodic=bool(getattr(geo, "periodic_pairs", None)))
         self.inclined = inclined
         self.material = NeoHookean(self.mu)
-        if self.is_probe:
-            self.surface = FlatSurface()
-        else:
-            g = config.geometry
-            self.surface = PillarArray(g.pillar_radius, g.pillar_height,
-                                       lattice_centres(geo.kind, g.pitch), g.rim_fillet)
+        self.surface = rigid_surface(config.geometry)
 
         region = mesh.Boundaries(self.interface_names)
         self.region = region

@@ -21,7 +21,6 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass
 
 import ngsolve as ng
 import numpy as np
@@ -32,11 +31,6 @@ log = logging.getLogger(__name__)
 
 CONSTRAINTS = ("opening",)
 CONSTRAINT_TOL = 1e-6  # |constraint residual| / tau at convergence
-
-
-@dataclass(frozen=True)
-class ArcStepResult(NewtonResult):
-    displacement_change: float = 0.0  # mm, dd of the step
 
 
 class PathConstraint:
@@ -70,17 +64,17 @@ class PathConstraint:
         self.d_n = p.grip_displacement
         self.c_n = self.opening_integral()
 
-    def residual_and_gradient(self, tau: float, d: float) -> tuple[float, np.ndarray, float]:
-        """(constraint residual, dc/dU as numpy array, dc/dd = 0) at the current U and d."""
-        p = self.problem
-        U = p.field.gfu.vec
-        self._form.Apply(U, self.grad)
-        return self.opening_integral() - self.c_n - tau, self.grad.FV().NumPy(), 0.0
+    def residual_and_gradient(self, tau: float) -> tuple[float, np.ndarray]:
+        """(constraint residual, dc/dU as numpy array) at the current U (c does not depend on
+        the grip displacement directly, only through the grip DOFs of U)."""
+        self._form.Apply(self.problem.field.gfu.vec, self.grad)
+        return self.opening_integral() - self.c_n - tau, self.grad.FV().NumPy()
 
 
 def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterations: int,
-         linear: DirectSolver, min_alpha: float = 1.0 / 64) -> ArcStepResult:
-    """One constrained step of size ``tau`` from the current (converged) state."""
+         linear: DirectSolver, min_alpha: float = 1.0 / 64) -> NewtonResult:
+    """One constrained step of size ``tau`` from the current (converged) state; on success the
+    problem's grip displacement is the new d, on failure the start of the step is restored."""
     p = problem
     U = p.field.gfu.vec
     free = np.array(list(p.free), dtype=bool)
@@ -102,52 +96,54 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
         m = float(np.max(np.abs(w[free] * r[free])))
         return max(m, tol * abs(cval) / (CONSTRAINT_TOL * abs(tau)))
 
-    cval, g, gd = constraint.residual_and_gradient(tau, d)
+    cval, g = constraint.residual_and_gradient(tau)
     m = merit(cval)
-    for it in range(max_iterations + 1):
-        if it > 0 and m <= tol:
-            p.grip_displacement = d
-            return ArcStepResult(True, it, m, "converged", linear.factorizations - start,
-                                 d - constraint.d_n)
-        if it == max_iterations:
-            break
+    reason = "max_iterations"
+    it = 0
+    while it < max_iterations:
         if not math.isfinite(m):
+            reason = "not_finite"
             break
         t0 = time.perf_counter()
         p.form.AssembleLinearization(U)
         linear.timings["assemble"] += time.perf_counter() - t0
         Ke.data = p.form.mat * e
-        inv = linear.factor(p.form.mat, p.free, R)
+        inv = linear.factor(p.form.mat, p.free, R, a)
         if inv is None:
-            p.grip_displacement = constraint.d_n
-            return ArcStepResult(False, it, m, "singular", linear.factorizations - start, 0.0)
-        a.data = -1.0 * (inv * R)
+            reason = "singular"
+            break
+        a.data = -1.0 * a
         b.data = -1.0 * (inv * Ke)
         a_np, b_np = a.FV().NumPy(), b.FV().NumPy()
         t_np = b_np + e_np  # d U / d d along the equilibrium tangent
         denom = float(np.dot(g, t_np))
         if abs(denom) < 1e-300:
+            reason = "singular"
             break
         dd = (-cval - float(np.dot(g, a_np))) / denom
         dU = a_np + dd * t_np
         U0.data = U
         d0 = d
         alpha = 1.0
+        it += 1
         while True:
             U.FV().NumPy()[:] = U0.FV().NumPy() + alpha * dU
             d = d0 + alpha * dd
-            cval, g, gd = constraint.residual_and_gradient(tau, d)
+            cval, g = constraint.residual_and_gradient(tau)
             m_new = merit(cval)
             if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m:
                 break
             alpha *= 0.5
             if alpha < min_alpha:
-                U.data = U0
-                p.grip_displacement = constraint.d_n
-                U.data = constraint.U_n
-                return ArcStepResult(False, it + 1, m, "line_search", linear.factorizations - start, 0.0)
+                break
+        if alpha < min_alpha:
+            reason = "line_search"
+            break
         m = m_new
-        log.debug("arc it %d merit %.3e alpha %.3g dd %.3e", it + 1, m, alpha, dd)
+        log.debug("arc it %d merit %.3e alpha %.3g dd %.3e", it, m, alpha, dd)
+        if m <= tol:
+            p.grip_displacement = d
+            return NewtonResult(True, it, m, "converged", linear.factorizations - start)
     U.data = constraint.U_n
     p.grip_displacement = constraint.d_n
-    return ArcStepResult(False, max_iterations, m, "max_iterations", linear.factorizations - start, 0.0)
+    return NewtonResult(False, it, m, reason, linear.factorizations - start)

@@ -60,6 +60,11 @@ class DirectSolver:
 
     def solve(self, mat, freedofs, rhs, out) -> bool:
         """out <- K^-1 rhs on the free DOFs; False if every candidate failed."""
+        return self.factor(mat, freedofs, rhs, out) is not None
+
+    def factor(self, mat, freedofs, rhs, out):
+        """A checked inverse of ``mat`` on the free DOFs, kept for more right-hand sides, with
+        ``out`` <- K^-1 ``rhs`` (the solve that checks it); None if every candidate failed."""
         free = np.array(list(freedofs), dtype=bool)
         check = rhs.CreateVector()
         while self.candidates:
@@ -72,35 +77,6 @@ class DirectSolver:
                 out.data = inv * rhs
                 self.timings["factor"] += t1 - t0
                 self.timings["solve"] += time.perf_counter() - t1
-                x = out.FV().NumPy()
-                if np.all(np.isfinite(x)):
-                    check.data = mat * out - rhs
-                    c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
-                    if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
-                        return True
-                log.info("direct solver %s gave an inaccurate solve; trying the next", name)
-            except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
-                log.info("direct solver %s failed (%s); trying the next", name, exc)
-            if len(self.candidates) == 1:
-                return False
-            self.candidates.pop(0)
-        return False
-
-
-    def factor(self, mat, freedofs, rhs):
-        """A checked inverse of ``mat`` on the free DOFs, for several right-hand sides (None if
-        every candidate failed); the check solves with ``rhs``."""
-        free = np.array(list(freedofs), dtype=bool)
-        out = rhs.CreateVector()
-        check = rhs.CreateVector()
-        while self.candidates:
-            name = self.candidates[0]
-            try:
-                t0 = time.perf_counter()
-                inv = mat.Inverse(freedofs, inverse=name)
-                self.factorizations += 1
-                self.timings["factor"] += time.perf_counter() - t0
-                out.data = inv * rhs
                 x = out.FV().NumPy()
                 if np.all(np.isfinite(x)):
                     check.data = mat * out - rhs

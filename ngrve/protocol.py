@@ -110,6 +110,11 @@ class RunResult:
         return d
 
 
+def _jump_attempts(max_step: float) -> list[tuple[str, float]]:
+    """Predictors and grip steps tried, in order, to jump over an unstable stretch."""
+    return [("rigid", max_step / 4), ("tangent", max_step / 4), ("rigid", max_step)]
+
+
 def _initial_tau(problem: AdhesionProblem, arc: PathConstraint, dd: float) -> float:
     """Arc length of the first path-following step: the change of the opening integral along
     the tangent for a grip step dd."""
@@ -163,6 +168,18 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             callback(rec)
         return rec
 
+    def ended(state, past_peak: bool) -> tuple[str, float]:
+        """(reason, separation displacement) once the retract branch is over, else ("", nan):
+        separated when the force is back to zero and no bonded point is open (``past_peak``:
+        and d beyond the peak; path-following may meet separation behind it, after a
+        snap-back)."""
+        if (past_peak and abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
+                and state.open_bonded_area == 0.0):
+            return "separated", st.d
+        if st.d > 2 * abs(st.d_min) + 50 * law.separation_opening:
+            return f"not separated by d = {st.d:.6g} mm", float("nan")
+        return "", float("nan")
+
     arc = None
     arclength = problem.config.solver.method == "arclength"
     tau_min = 0.0
@@ -188,8 +205,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                     log.info("path-following stalled at d = %.6g mm (%s); trying a jump",
                              st.d, result.reason)
                     st.mode, st.tau, arc = "displacement", 0.0, None
-                    jump_attempts = [("rigid", max_step / 4), ("tangent", max_step / 4),
-                                     ("rigid", max_step)]
+                    jump_attempts = _jump_attempts(max_step)
                     st.step, jumped = jump_attempts[0][1], True
                 continue
             state = problem.state()
@@ -206,17 +222,12 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             rec = record(result, state, False, f_try, d_try)
             if st.force > st.peak_f:
                 st.peak_f, st.peak_d = st.force, st.d
-            done = False
-            if (abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
-                    and state.open_bonded_area == 0.0):
-                separation, reason, done = st.d, "separated", True
-            elif st.d > 2 * abs(st.d_min) + 50 * law.separation_opening:
-                reason, done = f"not separated by d = {st.d:.6g} mm", True
+            reason, separation = ended(state, past_peak=True)
             if result.iterations <= 4:
                 st.tau *= 1.5
             if on_accept is not None:
                 on_accept(rec, st)
-            if done:
+            if reason:
                 break
             continue
         d_try = st.d + st.step
@@ -241,8 +252,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             if abs(st.step) < min_step:
                 if st.phase == "retract":
                     log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
-                    jump_attempts = [("rigid", max_step / 4), ("tangent", max_step / 4),
-                                     ("rigid", max_step)]
+                    jump_attempts = _jump_attempts(max_step)
                     st.step, jumped = jump_attempts[0][1], True
                     continue
                 reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
@@ -274,7 +284,6 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             log.info("softening at d = %.6g mm: path-following from here", st.d)
             st.mode = "arclength"
         st.damaged_area = state.damaged_area
-        done = False
         if st.phase == "compress":
             if st.force < st.f_min:
                 st.d_min, st.f_min = st.d, st.force
@@ -282,19 +291,12 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 st.phase = "retract"
                 st.step = abs(st.step)
         else:
-            if (st.d > st.peak_d and abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
-                    and state.open_bonded_area == 0.0):
-                separation = st.d
-                reason = "separated"
-                done = True
-            elif st.d > 2 * abs(st.d_min) + 50 * law.separation_opening:
-                reason = f"not separated by d = {st.d:.6g} mm"
-                done = True
-        if not done and rec.phase == st.phase and result.iterations <= 4:
+            reason, separation = ended(state, past_peak=st.d > st.peak_d)
+        if not reason and rec.phase == st.phase and result.iterations <= 4:
             st.step = (1.5 * st.step) if abs(1.5 * st.step) <= max_step else math.copysign(max_step, st.step)
         if on_accept is not None:
             on_accept(rec, st)
-        if done:
+        if reason:
             break
     else:
         reason = f"step limit {MAX_STEPS} reached"

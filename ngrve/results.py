@@ -130,6 +130,10 @@ class History:
 
     def deformed(self, which: int | str = "peak") -> "DeformedState":
         """The state of a snapshot on the mesh from the file."""
+        return self._deformed(which)[0]
+
+    def _deformed(self, which):
+        """(DeformedState, the snapshot's arrays)."""
         import ngsolve as ng
 
         from .hyperelastic import MixedField, NeoHookean
@@ -157,7 +161,7 @@ class History:
             hoop = ng.IfPos(ng.x - 1e-12, ur / ng.IfPos(ng.x - 1e-12, ng.x, 1.0), gr[0])
             F = ng.CF((1 + gr[0], 0, gr[1], 0, 1 + hoop, 0, gz[0], 0, 1 + gz[1]), dims=(3, 3))
         sigma = NeoHookean(self.config.material.shear_modulus).cauchy(F, p)
-        return DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), axisymmetric)
+        return DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), axisymmetric), arrays
 
 
     def interface(self, which: int | str = "peak") -> dict[str, np.ndarray]:
@@ -169,10 +173,9 @@ class History:
         from ngsolve.comp import IntegrationRuleSpaceSurface
 
         from .cohesive import make_law
-        from .surfaces import FlatSurface, PillarArray, lattice_centres
+        from .surfaces import rigid_surface
 
-        state = self.deformed(which)
-        arrays = self.snapshot(state.snapshot.step)
+        state, arrays = self._deformed(which)
         mesh, cfg = state.mesh, self.config
         names = ("interface_contact|interface_outer" if cfg.geometry.model == "probe"
                  else "interface_pillar|interface_backing")
@@ -182,13 +185,7 @@ class History:
         if arrays["max_opening"].size != gf.vec.size:
             raise HistoryFileError(f"{self.path}: interface history of snapshot {state.snapshot.step} "
                                    f"has {arrays['max_opening'].size} points, the mesh gives {gf.vec.size}")
-        g = cfg.geometry
-        if g.model == "probe":
-            surface = FlatSurface()
-        else:
-            kind = "periodic" if g.cell == "periodic" else g.cell
-            surface = PillarArray(g.pillar_radius, g.pillar_height, lattice_centres(kind, g.pitch),
-                                  g.rim_fillet)
+        surface = rigid_surface(cfg.geometry)
         u = state.displacement
         X = (ng.x, ng.y, ng.z)[: mesh.dim]
         current = [X[i] + u[i] for i in range(mesh.dim)]

@@ -77,12 +77,14 @@ class _Snapshots:
         if self.every and rec.step % self.every == 0:
             labels.append("every")
         state = dataclasses.asdict(st)
-        if rec.force > 0 and rec.force >= st.peak_f:
-            self.peak = (rec.step, self.problem.checkpoint(), state)
+        at_peak = rec.force > 0 and rec.force >= st.peak_f
+        arrays = self.problem.checkpoint() if (at_peak or labels) else None
+        if at_peak:
+            self.peak = (rec.step, arrays, state)
         elif self.peak is not None and self.peak[0] > self.peak_written:
             self._write_peak()
         if labels:
-            self.writer.snapshot(rec.step, labels, self.problem.checkpoint(), state)
+            self.writer.snapshot(rec.step, labels, arrays, state)
         self.last_step = rec.step
         self.last_state = state
 
@@ -112,7 +114,7 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     """Continue the run whose unfinished history is ``path.part`` (or ``path`` itself if it
     ends in ``.part``) from its last snapshot; its history rows after that step are dropped and
     computed again."""
-    from .results import HistoryFileError, open_history
+    from .results import HistoryFileError, _decode, open_history
 
     path = os.fspath(path)
     final = path[: -len(".part")] if path.endswith(".part") else path
@@ -129,7 +131,7 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     arrays = h.snapshot(info.step)
     state = ProtocolState(**json.loads(info.state))
     rows = info.step + 1
-    records = [StepRecord(**{k: _py(h.history[k][i]) for k in StepRecord.__annotations__})
+    records = [StepRecord(**{k: _decode(h.history[k][i]) for k in StepRecord.__annotations__})
                for i in range(rows)]
     stored = h.mesh_vertices()
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
@@ -143,12 +145,6 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
         writer.truncate(rows)
 
     return _run(h.config, final, callback, command_line, resume=(prepare, state, records))
-
-
-def _py(value):
-    if isinstance(value, bytes):
-        return value.decode()
-    return value.item() if isinstance(value, np.generic) else value
 
 
 def _run(config: Config, path: str, callback, command_line, resume=None) -> Simulation:

@@ -93,3 +93,12 @@ def lattice_centres(kind: str, pitch: float) -> tuple[tuple[float, float], ...]:
             out.append((i * a1[0] + j * a2[0], i * a1[1] + j * a2[1]))
         return tuple(out)
     raise ValueError(f"cell: unknown kind {kind!r}")
+
+
+def rigid_surface(geometry) -> PillarArray | FlatSurface:
+    """The rigid surface of a :class:`~ngrve.config.GeometryConfig`: the flat of the probe
+    model, or the pillar array seen from its symmetry cell."""
+    if geometry.model == "probe":
+        return FlatSurface()
+    return PillarArray(geometry.pillar_radius, geometry.pillar_height,
+                       lattice_centres(geometry.cell, geometry.pitch), geometry.rim_fillet)

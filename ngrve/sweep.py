@@ -26,13 +26,12 @@ import itertools
 import logging
 import multiprocessing
 import os
-import tomllib
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from .config import Config, ConfigError, _parse_toml
+from .config import Config, ConfigError, _read_toml
 
 log = logging.getLogger(__name__)
 
@@ -58,22 +57,13 @@ def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
 def load_study(path: str | os.PathLike, folder: str | os.PathLike) -> list[Case]:
     """The validated cases of a study file (ConfigError names the offending key)."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise ConfigError("study", f"cannot read {str(path)!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("study", f"{path}: not valid TOML ({exc})") from None
+    raw = _read_toml(path)
     unknown = set(raw) - {"base", "vary", "zip"}
     if unknown:
         raise ConfigError(sorted(unknown)[0], "unknown study table (allowed: base, vary, zip)")
     base = raw.get("base", {})
     if isinstance(base, str):
-        base_path = (path.parent / base)
-        try:
-            base = _parse_toml(base_path.read_text(), str(base_path))
-        except OSError as exc:
-            raise ConfigError("base", f"cannot read {str(base_path)!r}: {exc.strerror}") from None
+        base = _read_toml(path.parent / base)
     if not isinstance(base, dict):
         raise ConfigError("base", "must be a table of config tables or a config file name")
     vary = raw.get("vary", {})

@@ -74,12 +74,12 @@ def test_hertz_frictionless_sphere():
     assert sim.result.pull_off_force < 1e-6 * -sim.result.max_compression_force
 
 
-@pytest.fixture(scope="module")
-def cell_forces():
-    """Force per pillar of the three exact cells at a compression and a tension state."""
+def _forces_of_cells(*overrides):
+    """Force per pillar of the wedge, triangle and periodic cells after grip displacements
+    -4, -8, -4 um (compression) and 4, 12 um (tension), reached in 1 um steps."""
     out = {}
     for cell in ("wedge", "triangle", "periodic"):
-        cfg = load_config(None, [f"geometry.cell={cell}", "mesh.elements_per_radius=5"])
+        cfg = load_config(None, [f"geometry.cell={cell}", *overrides])
         with task_manager(cfg.solver.threads):
             problem = AdhesionProblem(cfg, build_mesh(cfg))
             forces = []
@@ -93,6 +93,12 @@ def cell_forces():
                 forces.append(problem.force_per_unit())
         out[cell] = np.array(forces)
     return out
+
+
+@pytest.fixture(scope="module")
+def cell_forces():
+    """Each cell meshed by Netgen on its own, 5 elements along the radius."""
+    return _forces_of_cells("mesh.elements_per_radius=5")
 
 
 @pytest.mark.parametrize("cell", ["triangle", "periodic"])
@@ -107,24 +113,8 @@ def test_symmetry_cells_agree(cell_forces, cell):
 
 @pytest.fixture(scope="module")
 def image_cell_forces():
-    """Force per pillar of the cells built from wedge images, at the states of cell_forces."""
-    out = {}
-    for cell in ("wedge", "triangle", "periodic"):
-        cfg = load_config(None, [f"geometry.cell={cell}", "mesh.elements_per_radius=4",
-                                 "mesh.build=wedge_images"])
-        with task_manager(cfg.solver.threads):
-            problem = AdhesionProblem(cfg, build_mesh(cfg))
-            forces = []
-            d = 0.0
-            for target in (-0.004, -0.008, -0.004, 0.004, 0.012):
-                for d in np.linspace(d, target, int(round(abs(target - d) / 0.001)) + 1)[1:]:
-                    problem.set_grip(d)
-                    result = problem.solve()
-                    assert result.converged, (cell, d, result)
-                    problem.commit()
-                forces.append(problem.force_per_unit())
-        out[cell] = np.array(forces)
-    return out
+    """The cells built from wedge images, 4 elements along the radius."""
+    return _forces_of_cells("mesh.elements_per_radius=4", "mesh.build=wedge_images")
 
 
 def test_symmetry_cells_alike_agree(image_cell_forces):

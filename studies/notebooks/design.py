@@ -30,14 +30,18 @@ from ngrve.simulate import simulate
 
 FAST = bool(os.environ.get("NGRVE_FAST"))
 n = 6 if FAST else 20
+
+
+def design(output, *overrides):
+    """One axisymmetric run: (pull-off mN per pillar, apparent stress kPa, how it ended)."""
+    sim = simulate(load_config(None, ["geometry.cell=axisym", f"mesh.elements_per_radius={n}",
+                                      f"output.file={output}", *overrides]))
+    return sim.result.pull_off_force * 1e3, sim.apparent_pull_off_stress * 1e3, sim.result.reason
+
+
 gaps = [0.128, 0.256, 0.512]
-rows = []
-for gap in tqdm(gaps, desc="designs"):
-    cfg = load_config(None, ["geometry.cell=axisym", f"geometry.spacing={gap}",
-                             f"mesh.elements_per_radius={n}", f"output.file=design-{gap}.h5"])
-    sim = simulate(cfg)
-    rows.append((gap, sim.result.pull_off_force * 1e3, sim.apparent_pull_off_stress * 1e3,
-                 sim.result.reason))
+rows = [(gap, *design(f"design-{gap}.h5", f"geometry.spacing={gap}"))
+        for gap in tqdm(gaps, desc="designs")]
 for gap, force, stress, reason in rows:
     print(f"gap {gap:.3f} mm: pull-off {force:.4f} mN per pillar, apparent stress {stress:.4f} kPa ({reason})")
 
@@ -46,13 +50,9 @@ for gap, force, stress, reason in rows:
 
 # %%
 heights = [0.035, 0.070, 0.140]
-tall = []
-for height in tqdm(heights, desc="heights"):
-    cfg = load_config(None, ["geometry.cell=axisym", f"geometry.pillar_height={height}",
-                             f"mesh.elements_per_radius={n}", f"output.file=design-h{height}.h5"])
-    sim = simulate(cfg)
-    tall.append((height, sim.result.pull_off_force * 1e3, sim.result.reason))
-for height, force, reason in tall:
+tall = [(height, *design(f"design-h{height}.h5", f"geometry.pillar_height={height}"))
+        for height in tqdm(heights, desc="heights")]
+for height, force, _, reason in tall:
     print(f"height {height:.3f} mm: pull-off {force:.4f} mN per pillar ({reason})")
 
 # %%
