@@ -13,7 +13,8 @@ The wedge (30-60-90 triangle: pillar centre O, half-pitch point M, centroid C; s
   (``periodic_k_minus`` / ``periodic_k_plus``, k = 1, 2, 3).
 
 Every image carries the wedge's own elements, so the cells are discretised exactly alike: a
-solution symmetric under the lattice's mirrors is the same on each of them, to round-off. The
+solution symmetric under the lattice's mirrors is the same on each of them, to round-off
+(also its surface quadrature points are mirror images; see ``wedge_images``). The
 elements are straight (no curved geometry behind them). Physics-free.
 """
 
@@ -122,9 +123,12 @@ def wedge_images(wedge_mesh, kind: str, pitch: float):
         flip = np.linalg.det(A) < 0
         t = tets + offset
         f = faces[keep] + offset
-        if flip:
+        if flip:  # a mirror reverses orientation: renumber to keep it positive
             t = t[:, [1, 0, 2, 3]]
-            f = f[:, [1, 0, 2]]
+            # swap vertices 1 and 2 of surface triangles: the collapsed (Duffy) quadrature
+            # rules of degree >= 8 are invariant under that swap only (collapse at vertex 0), so
+            # the quadrature points of the copy are the mirror images of the original's
+            f = f[:, [0, 2, 1]]
         all_tets.append(t)
         all_faces.append(f)
         all_names.append(names[keep])

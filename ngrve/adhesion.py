@@ -16,6 +16,17 @@ The force on the grip, F = <R(u), e_grip> (the residual tested with the indicato
 DOFs of the pulling component, N), is tensile positive; divided by the pillars the cell holds it
 is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
 
+Rate terms, as incremental potentials of one time step dt = |grip step| / loading.speed (s):
+
+- ``solver.method = "dynamic"``: implicit Newmark (gamma, beta = (gamma + 1/2)^2 / 4),
+      + 1/2 rho / (beta dt^2) int_Omega |u - u*|^2 dV,  u* = u_n + dt v_n + dt^2 (1/2 - beta) a_n,
+  rho = material.density x 1e-3 (kg/mm^3 -> N s^2/mm^4); after the step
+  a = (u - u*) / (beta dt^2), v = v_n + dt ((1 - gamma) a_n + gamma a); kinetic energy
+  1/2 rho int |v|^2 dV.
+- ``cohesive.viscosity = eta > 0`` (Gao and Bower 2004): + 1/2 eta / dt int_Gamma b c (g - g_n)^2 dA
+  on bonded points still in the cohesive range (c = 1 while m < deltaf), a normal traction
+  eta dg/dt; it dissipates eta / dt int b c (g - g_n)^2 dA per step.
+
 History (per interface quadrature point, on an ``IntegrationRuleSpaceSurface``): the largest
 opening since bonding m (mm) and the bond flag b (0/1); updated only after a step converges.
 """
@@ -42,8 +53,24 @@ from .surfaces import rigid_surface
 log = logging.getLogger(__name__)
 
 _ALIGNED = 1e-12
-MIRROR_PENALTY = 1e4  # normal penalty on inclined mirror faces, in units of mu / h
+MIRROR_PENALTY = 1e6  # normal penalty on inclined mirror faces, in units of mu / h (measured on the
+# wedge in compression: 1e4 -> 1e5 moved the force by 1.6e-4, 1e5 -> 1e6 by 1.6e-5)
 CLOSED_GAP = 1e-12  # mm: a point whose gap is at most this has touched (contact activation)
+
+
+def interface_rule_order(order: int) -> int:
+    """Order k of the interface quadrature space (``IntegrationRuleSpaceSurface``) whose points
+    carry the damage history, for elements of ``order``: k = 2 x order, NGSolve's triangle rule
+    of degree 2k (25 points for P2). From degree 8 on these are collapsed (Duffy) Gauss rules:
+    invariant under swapping a triangle's vertices 1 and 2 (the collapse is at vertex 0), not
+    under other renumberings. Mirrored copies of surface triangles must therefore swap vertices
+    1 and 2 (geometry/images.py does), or the cells built from wedge images would sample the
+    kinked contact and cohesive integrand at points that are not mirror images (measured with
+    the swap 0-1: wedge vs triangle cell 0.14% apart in compression, the triangle's solution
+    0.75% off mirror symmetry at 0.25 um indentation; with 1-2: 1.6e-7). The symmetric rules of
+    degree <= 6 (12 points) avoid the question but sample the contact edge coarsely: the
+    nominal pull-off moved by 2.2% at 6 elements along the radius."""
+    return 2 * order
 
 
 @dataclass(frozen=True)
@@ -88,7 +115,7 @@ class AdhesionProblem:
 
         region = mesh.Boundaries(self.interface_names)
         self.region = region
-        self.history_space = IntegrationRuleSpaceSurface(mesh, order=2 * config.mesh.order,
+        self.history_space = IntegrationRuleSpaceSurface(mesh, order=interface_rule_order(config.mesh.order),
                                                          definedon=region)
         self.rules = self.history_space.GetIntegrationRules()
         self.m = ng.GridFunction(self.history_space, "max_opening")
@@ -102,7 +129,17 @@ class AdhesionProblem:
         self.drag = ng.GridFunction(self.history_space, "drag_mask")
         self._init_history()
 
+        self.dynamic = config.solver.method == "dynamic"
+        self.eta = config.cohesive.viscosity
+        self.rho = config.material.density * 1e-3  # N s^2 / mm^4
+        gamma = config.solver.newmark_gamma
+        self.newmark = (gamma, (gamma + 0.5) ** 2 / 4)
+        self.dt = 0.0
         self.form = self._build_form(h)
+        if self.eta > 0:
+            self.g_ref.Set(self._solution_cfs()["opening"], definedon=self.region)
+        if self.dynamic:  # at first contact the substrate approaches at the grip speed
+            self.velocity.components[self.pull].Set(-config.loading.speed)
         self.free = self.field.space.FreeDofs()
         self.linear = newton.DirectSolver(config.solver.inverse)
         self.weights = newton.dof_weights(self.field.space, self._scales())
@@ -190,6 +227,20 @@ class AdhesionProblem:
                                   self.contact_stiffness, self.shear_ratio)
         form += ng.Variation((weight * (phi + 0.5 * self.relaxation * self.drag * drift)).Compile()
                              * ng.ds(definedon=self.region, intrules=self.rules))
+        if self.dynamic:
+            self.inertia = ng.Parameter(0.0)  # rho / (beta dt^2), N/mm^4
+            self.u_pred = ng.GridFunction(f.space, "newmark_predictor")
+            self.velocity = ng.GridFunction(f.space, "velocity")
+            self.acceleration = ng.GridFunction(f.space, "acceleration")
+            pred, _ = self.field.split(list(self.u_pred.components))
+            jump = sum((ui - qi) * (ui - qi) for ui, qi in zip(u, pred))
+            form += ng.Variation((0.5 * self.inertia * weight * jump).Compile() * ng.dx)
+        if self.eta > 0:
+            self.viscous = ng.Parameter(0.0)  # eta / dt, N/mm^3
+            self.g_ref = ng.GridFunction(self.history_space, "opening_at_last_step")
+            rate = self.opening(u) - self.g_ref
+            form += ng.Variation((0.5 * self.viscous * weight * self._viscous_mask() * rate * rate).Compile()
+                                 * ng.ds(definedon=self.region, intrules=self.rules))
         if self.inclined:
             kappa = MIRROR_PENALTY * self.mu / h
             for name, normal in self.inclined.items():
@@ -197,6 +248,52 @@ class AdhesionProblem:
                 form += ng.Variation((0.5 * kappa * weight * un * un).Compile()
                                      * ng.ds(definedon=self.model.mesh.Boundaries(name)))
         return form
+
+    def _viscous_mask(self):
+        """1 on bonded points still in the cohesive range (m < deltaf), else 0 (CF)."""
+        return self.b * ng.IfPos(self.law.separation_opening - self.m, 1.0, 0.0)
+
+    # --- time steps (dynamic, viscous) -----------------------------------------------------------
+    @property
+    def timed(self) -> bool:
+        """Whether steps are time steps (dynamic or viscous)."""
+        return self.dynamic or self.eta > 0
+
+    def begin_time_step(self, dt: float) -> None:
+        """Set the rate terms for a step of dt seconds from the last accepted state."""
+        self.dt = dt
+        if self.dynamic:
+            _, beta = self.newmark
+            self.u_pred.vec.data = self.field.gfu.vec + dt * self.velocity.vec \
+                + (dt * dt * (0.5 - beta)) * self.acceleration.vec
+            self.inertia.Set(self.rho / (beta * dt * dt))
+        if self.eta > 0:
+            self.viscous.Set(self.eta / dt)
+
+    def end_time_step(self) -> float:
+        """After a converged time step (before :meth:`commit`): update velocity and acceleration;
+        return the viscous dissipation of the step (N mm of the cell)."""
+        dt = self.dt
+        if self.dynamic:
+            gamma, beta = self.newmark
+            a_new = self.field.gfu.vec.CreateVector()
+            a_new.data = (1.0 / (beta * dt * dt)) * (self.field.gfu.vec - self.u_pred.vec)
+            self.velocity.vec.data += (dt * (1 - gamma)) * self.acceleration.vec + (dt * gamma) * a_new
+            self.acceleration.vec.data = a_new
+        if self.eta > 0:
+            rate = self._solution_cfs()["opening"] - self.g_ref
+            return ng.Integrate((self.field.volume_weight() * (self.eta / dt) * self._viscous_mask()
+                                 * rate * rate) * ng.ds(definedon=self.region, intrules=self.rules),
+                                self.model.mesh)
+        return 0.0
+
+    def kinetic_energy(self) -> float:
+        """1/2 rho int |v|^2 dV of the cell (N mm); 0 unless dynamic."""
+        if not self.dynamic:
+            return 0.0
+        v, _ = self.field.split(list(self.velocity.components))
+        return 0.5 * self.rho * ng.Integrate(self.field.volume_weight() * sum(vi * vi for vi in v) * ng.dx,
+                                             self.model.mesh)
 
     def _scales(self) -> dict[int, float]:
         c = self.config
@@ -257,11 +354,14 @@ class AdhesionProblem:
         ones.data = one.vec
         return ones
 
-    def solve(self, max_iterations: int | None = None) -> newton.NewtonResult:
+    def solve(self, max_iterations: int | None = None, reuse: float | None = None) -> newton.NewtonResult:
+        """Damped Newton from the current state (``reuse``: tangent reuse factor, default
+        ``solver.tangent_reuse``)."""
         s = self.config.solver
         return newton.solve(self.form, self.field.gfu, self.free, self.weights,
                             tol=s.newton_tol, max_iterations=max_iterations or s.max_newton,
-                            linear=self.linear)
+                            linear=self.linear, reuse=s.tangent_reuse if reuse is None else reuse,
+                            line_search=s.line_search == "backtracking")
 
     def relax(self, max_pseudo_steps: int = 120) -> newton.NewtonResult:
         """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
@@ -291,7 +391,7 @@ class AdhesionProblem:
             here.data = self.field.gfu.vec
             self.field.gfu.vec.data = 2 * here - previous  # extrapolate in pseudo time
             self.relaxation.Set(c)
-            r = self.solve(max_iterations=10)
+            r = self.solve(max_iterations=10, reuse=0.0)  # pseudo steps may fail: no retries
             its += r.iterations
             facs += r.factorizations
             if not r.converged:
@@ -308,7 +408,7 @@ class AdhesionProblem:
             if moved < settle or k % 4 == 0:
                 here.data = self.field.gfu.vec
                 self.relaxation.Set(0.0)
-                final = self.solve(max_iterations=8)
+                final = self.solve(max_iterations=8, reuse=0.0)
                 its += final.iterations
                 facs += final.factorizations
                 if final.converged:
@@ -372,6 +472,8 @@ class AdhesionProblem:
         if act == "contact":
             self._bond(self._opening_values() <= CLOSED_GAP)
         self.e_ref.Set(self._solution_cfs()["separation"], definedon=self.region)
+        if self.eta > 0:
+            self.g_ref.Set(self._solution_cfs()["opening"], definedon=self.region)
         if act != "none":
             m, b = self.m.vec.FV().NumPy(), self.b.vec.FV().NumPy()
             np.maximum(m, np.where(b > 0, self.e_ref.vec.FV().NumPy(), 0.0), out=m)
@@ -399,7 +501,12 @@ class AdhesionProblem:
         names = ["max_opening", "bonded", "separation_at_last_step"]
         names += [f"bond_position_{i}" for i in range(len(self.x_bond))]
         names += [f"bond_normal_{i}" for i in range(len(self.n_bond))]
-        return dict(zip(names, [self.m, self.b, self.e_ref, *self.x_bond, *self.n_bond]))
+        fields = dict(zip(names, [self.m, self.b, self.e_ref, *self.x_bond, *self.n_bond]))
+        if self.dynamic:
+            fields.update(velocity=self.velocity, acceleration=self.acceleration)
+        if self.eta > 0:
+            fields["opening_at_last_step"] = self.g_ref
+        return fields
 
     def checkpoint(self) -> dict[str, np.ndarray]:
         """Everything a restart needs, as arrays: the (u, p) coefficient vector ``solution``, the

@@ -72,9 +72,23 @@ class PathConstraint:
 
 
 def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterations: int,
-         linear: DirectSolver, min_alpha: float = 1.0 / 64) -> NewtonResult:
+         linear: DirectSolver, min_alpha: float = 1.0 / 64, reuse: float = 0.0,
+         line_search: bool = True) -> NewtonResult:
     """One constrained step of size ``tau`` from the current (converged) state; on success the
-    problem's grip displacement is the new d, on failure the start of the step is restored."""
+    problem's grip displacement is the new d, on failure the start of the step is restored.
+    ``reuse``: tangent reuse as in :func:`ngrve.newton.solve` (the bordering vector b is kept
+    with the tangent it was solved with; a step that fails with reuse is repeated without);
+    ``line_search=False``: full steps (plain Newton)."""
+    first = _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reuse, line_search)
+    if first.converged or reuse <= 0:
+        return first
+    linear.kept = None
+    again = _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, 0.0, line_search)
+    return NewtonResult(again.converged, first.iterations + again.iterations, again.residual,
+                        again.reason, first.factorizations + again.factorizations)
+
+
+def _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reuse, line_search=True):
     p = problem
     U = p.field.gfu.vec
     free = np.array(list(p.free), dtype=bool)
@@ -99,21 +113,33 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
     cval, g = constraint.residual_and_gradient(tau)
     m = merit(cval)
     reason = "max_iterations"
-    it = 0
-    while it < max_iterations:
+    it = fresh_count = 0
+    if reuse <= 0:
+        linear.kept = None
+    while fresh_count < max_iterations and it < 3 * max_iterations:
         if not math.isfinite(m):
             reason = "not_finite"
             break
-        t0 = time.perf_counter()
-        p.form.AssembleLinearization(U)
-        linear.timings["assemble"] += time.perf_counter() - t0
-        Ke.data = p.form.mat * e
-        inv = linear.factor(p.form.mat, p.free, R, a)
-        if inv is None:
-            reason = "singular"
-            break
+        fresh = linear.kept is None
+        if fresh:
+            t0 = time.perf_counter()
+            p.form.AssembleLinearization(U)
+            linear.timings["assemble"] += time.perf_counter() - t0
+            fresh_count += 1
+            if not linear.solve(p.form.mat, p.free, R, a):
+                reason = "singular"
+                break
+        else:
+            linear.solve_kept(R, a)
+        if getattr(linear, "kept_border", (None,))[0] is not linear.kept:
+            # b for this tangent: form.mat is the matrix the kept inverse was factorised from
+            Ke.data = p.form.mat * e
+            b.data = -1.0 * (linear.kept * Ke)
+            linear.kept_border = (linear.kept, b.CreateVector())
+            linear.kept_border[1].data = b
+        else:
+            b.data = linear.kept_border[1]
         a.data = -1.0 * a
-        b.data = -1.0 * (inv * Ke)
         a_np, b_np = a.FV().NumPy(), b.FV().NumPy()
         t_np = b_np + e_np  # d U / d d along the equilibrium tangent
         denom = float(np.dot(g, t_np))
@@ -131,16 +157,26 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
             d = d0 + alpha * dd
             cval, g = constraint.residual_and_gradient(tau)
             m_new = merit(cval)
-            if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m:
+            if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m or not line_search:
                 break
             alpha *= 0.5
             if alpha < min_alpha:
                 break
         if alpha < min_alpha:
-            reason = "line_search"
-            break
+            if fresh:
+                reason = "line_search"
+                break
+            U.data = U0  # the kept tangent does not lead downhill: assemble afresh
+            d = d0
+            cval, g = constraint.residual_and_gradient(tau)
+            m = merit(cval)
+            linear.kept = None
+            continue
+        if reuse <= 0 or alpha < 1 or m_new > reuse * m:
+            linear.kept = None  # as in ngrve.newton: keep only while full steps contract by rho
         m = m_new
-        log.debug("arc it %d merit %.3e alpha %.3g dd %.3e", it, m, alpha, dd)
+        log.debug("arc it %d merit %.3e alpha %.3g dd %.3e%s", it, m, alpha, dd,
+                  "" if fresh else " (kept tangent)")
         if m <= tol:
             p.grip_displacement = d
             return NewtonResult(True, it, m, "converged", linear.factorizations - start)

@@ -77,6 +77,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
         damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
         Unbonded contact is always frictionless.
+    ``viscosity = 0.0``
+        N s/mm^3, >= 0: Gao-Bower viscous regularisation of the interface, a normal traction
+        eta dg/dt added on bonded points in the cohesive range (g the opening, time from the grip
+        speed ``loading.speed``); its dissipation is recorded. Needs solver.method =
+        "displacement" or "dynamic" (arc-length steps have no time).
 
 ``[mesh]``
     ``elements_per_radius = 10.0``
@@ -112,13 +117,21 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``preload``. At least one of ``preload`` and ``indentation`` must be > 0.
     ``max_step = 0.002``
         mm, > 0: largest grip-displacement step.
+    ``speed = 0.01``
+        mm/s, > 0: grip speed (the paper's 0.01 mm/s); turns grip steps into time steps for
+        ``solver.method = "dynamic"`` and ``cohesive.viscosity``.
 
 ``[solver]``
     ``method = "arclength"``
         ``"displacement"`` (grip-displacement steps; unstable detachments are jumped by
         pseudo-time relaxation and flagged) | ``"arclength"`` (displacement steps until the
         retract branch softens, then path-following with the grip displacement as unknown;
-        follows snap-backs) | ``"dynamic"`` (reserved; not available yet).
+        follows snap-backs) | ``"dynamic"`` (implicit Newmark time steps at ``loading.speed``
+        with the substrate's ``material.density``, as the paper's Abaqus runs; inertia carries
+        the body through unstable detachments, which are not jumped).
+    ``newmark_gamma = 0.6``
+        Dimensionless, 0.5 <= gamma <= 1: Newmark parameter of ``"dynamic"``, beta = (gamma +
+        1/2)^2 / 4; gamma > 1/2 damps the high frequencies that a snap excites (0.5: none).
     ``arc_constraint = "opening"``
         ``"opening"``: the bonded-area integral of the normal opening grows by each arc step
         (the only constraint so far).
@@ -129,7 +142,19 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``newton_tol = 1e-8``
         > 0: Newton residual tolerance, relative to the force scale.
     ``max_newton = 30``
-        Integer >= 1: Newton iterations per step.
+        Integer >= 1: Newton iterations with a fresh tangent per step (iterations with a kept
+        tangent: at most three times as many).
+    ``line_search = "backtracking"``
+        ``"backtracking"`` (damped Newton: the step is halved until the residual falls) |
+        ``"none"`` (plain Newton: full steps; for stability comparisons).
+    ``on_unstable = "jump"``
+        ``"jump"`` (displacement control jumps over an unstable detachment by pseudo-time
+        relaxation and flags it; path-following does the same where its steps collapse) |
+        ``"stop"`` (the run ends there with its reason).
+    ``tangent_reuse = 0.25``
+        Dimensionless, 0 <= tangent_reuse < 1: keep a factorised tangent (modified Newton) while
+        every iteration with it reduces the residual by at least this factor; 0 = a fresh
+        tangent every iteration (full Newton).
 
 ``[output]``
     ``file = "ngrve-run.h5"``
@@ -180,6 +205,8 @@ Law = Literal["bilinear", "exponential"]
 Activation = Literal["contact", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening"]
+LineSearch = Literal["backtracking", "none"]
+OnUnstable = Literal["jump", "stop"]
 MeshBuild = Literal["netgen", "wedge_images"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 
@@ -412,6 +439,7 @@ class CohesiveConfig(_Section):
     smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
     contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     shear_ratio: float = field(default=1.0, metadata=_at_least(0))
+    viscosity: float = field(default=0.0, metadata=_at_least(0, "N s/mm^3"))
 
     @classmethod
     def from_preset(cls, preset: str = "czm3", **values: Any) -> Self:
@@ -505,6 +533,7 @@ class LoadingConfig(_Section):
     preload: float = field(default=1.2e-4, metadata=_at_least(0, "N"))
     indentation: float = field(default=0.0, metadata=_at_least(0, "mm"))
     max_step: float = field(default=0.002, metadata=_above(0, "mm"))
+    speed: float = field(default=0.01, metadata=_above(0, "mm/s"))
 
     def _check(self) -> None:
         if self.preload == 0 and self.indentation == 0:
@@ -527,11 +556,15 @@ class SolverConfig(_Section):
     threads: int = field(default=0, metadata=_at_least(0))
     newton_tol: float = field(default=1e-8, metadata=_above(0))
     max_newton: int = field(default=30, metadata=_at_least(1))
+    tangent_reuse: float = field(default=0.25, metadata=_at_least(0, below=1))
+    newmark_gamma: float = field(default=0.6, metadata=_at_least(0.5))
+    line_search: LineSearch = "backtracking"
+    on_unstable: OnUnstable = "jump"
 
     def _check(self) -> None:
-        if self.method == "dynamic":
-            raise ConfigError(self._key("method"), "'dynamic' is not available yet "
-                              "(allowed now: displacement, arclength)")
+        if self.newmark_gamma > 1:
+            raise ConfigError(self._key("newmark_gamma"),
+                              f"must be in [0.5, 1], got {self.newmark_gamma!r}")
 
 
 @dataclass(frozen=True)
@@ -575,6 +608,14 @@ class Config:
     loading: LoadingConfig = field(default_factory=LoadingConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+
+    def __post_init__(self) -> None:
+        if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
+            raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
+                              "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")
+        if self.solver.method == "dynamic" and self.material.density <= 0:
+            raise ConfigError("material.density", "must be > 0 kg/mm^3 for solver.method = "
+                              f"\"dynamic\", got {self.material.density!r}")
 
     @property
     def E_star(self) -> float:

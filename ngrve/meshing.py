@@ -129,3 +129,32 @@ def write_mesh(mesh: ng.Mesh, path: str) -> str:
         mesh.ngmesh.Save(path)
         return path
     raise ValueError(f"output: unknown mesh format of {path!r} (allowed: .vtu, .vol, .vol.gz)")
+
+
+def column_model(radius: float, length: float, h: float) -> MeshedModel:
+    """An axisymmetric column (radius, length in mm) standing on its ``interface_contact`` end,
+    held at the ``grip`` end, free ``side``; element size h at the interface, growing away from
+    it. The snap-back problem of :mod:`studies.stability` and the path-following tests: pulled
+    off a rigid flat, a long compliant column releases its stretch energy faster than the
+    cohesive zone can absorb it."""
+    from netgen import occ
+
+    start = time.perf_counter()
+    shape = occ.WorkPlane().Rectangle(radius, length).Face()
+    for edge in shape.edges:
+        c = edge.center
+        if abs(c.y) < 1e-9:
+            edge.name = "interface_contact"
+            edge.maxh = h
+        elif abs(c.y - length) < 1e-9:
+            edge.name = "grip"
+        elif abs(c.x) < 1e-9:
+            edge.name = "axis"
+        else:
+            edge.name = "side"
+    geo = ProbeGeometry("axisym", 2, shape, radius=radius, height=length, contact_radius=radius,
+                        contact_size=h, max_size=4 * h, grading=0.3)
+    mesh = ng.Mesh(geo.generate_mesh())
+    mesh.Curve(2)
+    return MeshedModel(geo, mesh, None, h, time.perf_counter() - start)
+

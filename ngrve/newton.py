@@ -6,6 +6,15 @@ until the merit m(U) = max_i |w_i R_i| (w_i = 1 / scale of DOF i: force scale fo
 rows, volume scale for constraint rows) drops (backtracking on the residual, valid for saddle
 points too). Converged when m <= tol; stopped as "stalled" when m has not fallen by a factor STALL_RATIO
 over STALL_WINDOW iterations (a converging Newton gains orders of magnitude there). The solver returns a :class:`NewtonResult`; it never prints.
+
+Tangent reuse (modified Newton, ``reuse`` = rho > 0): a factorised tangent K(U_k) is kept by the
+:class:`DirectSolver` and used again, also in the next load step, as long as every iteration
+taken with it, the first included, is a full step (alpha = 1) that reduces the merit by at least
+the factor rho (m_new <= rho m); an iteration that contracts less, or whose line search fails,
+drops it, and the next one assembles and factorises afresh. A solve that fails with reuse is
+repeated from its start as full Newton. Assembling the tangent (second derivatives of the energy by NGSolve) and factorising it
+cost about 20 times a residual evaluation and a back-substitution here, so a chord iteration that
+contracts by rho <= 0.25 is cheaper than a Newton iteration that would gain the same.
 """
 
 from __future__ import annotations
@@ -51,6 +60,7 @@ class DirectSolver:
         self.candidates = list(INVERSES) if inverse == "auto" else [inverse]
         self.check_tol = check_tol
         self.factorizations = 0
+        self.kept = None  # a checked inverse kept for tangent reuse (see the module docstring)
         # wall time (s) spent per kind of work, for benchmarks
         self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
 
@@ -59,8 +69,16 @@ class DirectSolver:
         return self.candidates[0]
 
     def solve(self, mat, freedofs, rhs, out) -> bool:
-        """out <- K^-1 rhs on the free DOFs; False if every candidate failed."""
-        return self.factor(mat, freedofs, rhs, out) is not None
+        """out <- K^-1 rhs on the free DOFs; False if every candidate failed. The inverse is
+        kept (``kept``) for tangent reuse."""
+        self.kept = self.factor(mat, freedofs, rhs, out)
+        return self.kept is not None
+
+    def solve_kept(self, rhs, out) -> None:
+        """out <- K^-1 rhs with the kept inverse (a back-substitution)."""
+        t0 = time.perf_counter()
+        out.data = self.kept * rhs
+        self.timings["solve"] += time.perf_counter() - t0
 
     def factor(self, mat, freedofs, rhs, out):
         """A checked inverse of ``mat`` on the free DOFs, kept for more right-hand sides, with
@@ -102,20 +120,47 @@ def dof_weights(space, scales: dict[int, float]) -> np.ndarray:
 
 
 def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_iterations: int = 30,
-          linear: DirectSolver | None = None, min_alpha: float = 1.0 / 64,
-          callback: Callable[[int, float, float], None] | None = None) -> NewtonResult:
+          linear: DirectSolver | None = None, min_alpha: float = 1.0 / 64, reuse: float = 0.0,
+          callback: Callable[[int, float, float], None] | None = None,
+          line_search: bool = True) -> NewtonResult:
     """Damped Newton on ``form`` (a BilinearForm holding a ``Variation``) from ``gfu``.
 
     ``weights`` scales the residual rows (see :func:`dof_weights`); ``linear`` is kept by the
-    caller across solves so that its choice of direct solver sticks; ``callback(it, merit,
-    alpha)`` is called after every iteration.
+    caller across solves so that its choice of direct solver (and a kept tangent) sticks;
+    ``reuse`` is the contraction factor rho of tangent reuse (0: a fresh tangent every
+    iteration); ``callback(it, merit, alpha)`` is called after every iteration;
+    ``line_search=False`` is plain Newton (full steps whatever the residual does).
+    ``max_iterations`` bounds the fresh tangents; iterations with a kept one are bounded by
+    three times as many in all.
     """
     linear = linear or DirectSolver()
+    if reuse <= 0:
+        return _solve(form, gfu, freedofs, weights, tol, max_iterations, linear, min_alpha, 0.0, callback,
+                      line_search)
+    start = gfu.vec.CreateVector()
+    start.data = gfu.vec
+    first = _solve(form, gfu, freedofs, weights, tol, max_iterations, linear, min_alpha, reuse, callback,
+                   line_search)
+    if first.converged:
+        return first
+    log.debug("newton with tangent reuse failed (%s); full Newton from the start", first.reason)
+    gfu.vec.data = start
+    linear.kept = None
+    again = _solve(form, gfu, freedofs, weights, tol, max_iterations, linear, min_alpha, 0.0, callback,
+                   line_search)
+    return NewtonResult(again.converged, first.iterations + again.iterations, again.residual,
+                        again.reason, first.factorizations + again.factorizations)
+
+
+def _solve(form, gfu, freedofs, weights, tol, max_iterations, linear, min_alpha, reuse, callback,
+           line_search=True):
     start = linear.factorizations
     free = np.array(list(freedofs), dtype=bool)
     res = gfu.vec.CreateVector()
     du = gfu.vec.CreateVector()
     u0 = gfu.vec.CreateVector()
+    if reuse <= 0:
+        linear.kept = None
 
     def merit() -> float:
         t0 = time.perf_counter()
@@ -125,39 +170,57 @@ def solve(form, gfu, freedofs, weights: np.ndarray, tol: float = 1e-8, max_itera
         m = float(np.max(np.abs(weights[free] * r[free]))) if free.any() else 0.0
         return m if math.isfinite(m) else math.inf
 
+    def result(converged, it, m, reason):
+        return NewtonResult(converged, it, m, reason, linear.factorizations - start)
+
     m = merit()
     merits = [m]
-    for it in range(max_iterations + 1):
+    fresh_count = it = 0
+    while True:
         if m <= tol:
-            return NewtonResult(True, it, m, "converged", linear.factorizations - start)
-        if it == max_iterations:
+            return result(True, it, m, "converged")
+        if fresh_count >= max_iterations or it >= 3 * max_iterations:
             break
         if not math.isfinite(m):
-            return NewtonResult(False, it, m, "not_finite", linear.factorizations - start)
-        t0 = time.perf_counter()
-        form.AssembleLinearization(gfu.vec)
-        linear.timings["assemble"] += time.perf_counter() - t0
-        if not linear.solve(form.mat, freedofs, res, du):
-            return NewtonResult(False, it, m, "singular", linear.factorizations - start)
+            return result(False, it, m, "not_finite")
+        fresh = linear.kept is None
+        if fresh:
+            t0 = time.perf_counter()
+            form.AssembleLinearization(gfu.vec)
+            linear.timings["assemble"] += time.perf_counter() - t0
+            fresh_count += 1
+            if not linear.solve(form.mat, freedofs, res, du):
+                return result(False, it, m, "singular")
+        else:
+            linear.solve_kept(res, du)
+        it += 1
         u0.data = gfu.vec
         alpha = 1.0
         while True:
             gfu.vec.data = u0 - alpha * du
             m_new = merit()
-            if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m:
+            if m_new <= tol or m_new < (1 - 1e-4 * alpha) * m or not line_search:
                 break
             alpha *= 0.5
             if alpha < min_alpha:
-                gfu.vec.data = u0
-                return NewtonResult(False, it + 1, m, "line_search", linear.factorizations - start)
+                break
+        if alpha < min_alpha:
+            gfu.vec.data = u0
+            if fresh:
+                return result(False, it, m, "line_search")
+            linear.kept = None  # the kept tangent does not lead downhill: assemble afresh
+            m = merit()
+            continue
+        if reuse <= 0 or alpha < 1 or m_new > reuse * m:
+            linear.kept = None  # keep a tangent only while full steps with it contract by rho
         m = m_new
         merits.append(m)
-        log.debug("newton it %d merit %.3e alpha %.3g", it + 1, m, alpha)
+        log.debug("newton it %d merit %.3e alpha %.3g%s", it, m, alpha, "" if fresh else " (kept tangent)")
         if len(merits) > STALL_WINDOW and m > tol and m > STALL_RATIO * merits[-1 - STALL_WINDOW]:
-            return NewtonResult(False, it + 1, m, "stalled", linear.factorizations - start)
+            return result(False, it, m, "stalled")
         if callback is not None:
-            callback(it + 1, m, alpha)
-    return NewtonResult(False, max_iterations, m, "max_iterations", linear.factorizations - start)
+            callback(it, m, alpha)
+    return result(False, it, m, "max_iterations")
 
 
 def predict(form, gfu, freedofs, increment, linear: DirectSolver | None = None) -> bool:

@@ -10,7 +10,8 @@ Each step is predicted on the tangent and corrected by the damped Newton. A step
 when Newton fails, cut in proportion when the change of effective separation of a bonded point
 in the cohesive range exceeds half the peak opening (below the peak) or an eighth of the softening
 length (past it), so that the peak and the softening branch are resolved, and grown (x 3/2,
-up to ``loading.max_step``) after an easy step (<= 4 iterations). When steps collapse below
+up to ``loading.max_step``) after an easy step (<= 4 Newton iterations; with tangent reuse,
+<= 2 fresh tangents), never beyond what the opening-change bound of the last step allows. When steps collapse below
 ``min_step`` on the retract branch (an unstable detachment that displacement control cannot
 follow), a jump is made by pseudo-time relaxation (:meth:`AdhesionProblem.relax`), trying
 max_step/4 from a rigid-translation predictor, then from the tangent predictor, then max_step,
@@ -63,6 +64,8 @@ class StepRecord:
     interface_energy: float    # N mm, stored in cohesive and contact springs
     external_work: float       # N mm, int F dd since first contact
     jump: bool                 # reached by a jump over an unstable stretch
+    kinetic_energy: float = 0.0  # N mm, 1/2 rho int |v|^2 (solver.method = "dynamic")
+    viscous_energy: float = 0.0  # N mm, dissipated by the interface viscosity since first contact
 
 
 @dataclass
@@ -86,6 +89,7 @@ class ProtocolState:
     mode: str = "displacement"     # "displacement" | "arclength" (path-following)
     tau: float = 0.0               # next arc-length step (mm^3 opening / mm Riks)
     damaged_area: float = 0.0      # mm^2 of the cell at the last accepted step
+    viscous_energy: float = 0.0    # N mm per unit dissipated by the interface viscosity
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,17 @@ class RunResult:
         d.pop("history")
         return d
 
+
+
+def _growth(result, reuse: float, change: float) -> float:
+    """Factor for the next step after an accepted one: x 1.5 after an easy step (<= 4 Newton
+    iterations, or with tangent reuse <= 2 fresh tangents: its cheap iterations with a kept
+    tangent do not count), else x 1; never more than the opening-change bound allows
+    (``change`` of this step, 1 = at the bound: x 0.9 / change), so that a grown step is not
+    rejected by that bound next."""
+    easy = result.factorizations <= 2 if reuse > 0 else result.iterations <= 4
+    grow = 1.5 if easy else 1.0
+    return min(grow, 0.9 / change) if change > 0 else grow
 
 def _jump_attempts(max_step: float) -> list[tuple[str, float]]:
     """Predictors and grip steps tried, in order, to jump over an unstable stretch."""
@@ -139,7 +154,9 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
     cfg = problem.config.loading
     law = problem.law
     max_step = cfg.max_step
-    min_step = min_step or max_step * 1e-3
+    # time steps (dynamic, viscous) shrink until inertia or viscosity carries the body through
+    # an unstable detachment
+    min_step = min_step or max_step * (1e-7 if problem.timed else 1e-3)
     per_unit = 1.0 / problem.fraction
     preload = cfg.preload
     indentation = cfg.indentation
@@ -161,7 +178,8 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                          st.elapsed + time.perf_counter() - t0, state.contact_area * per_unit,
                          state.bonded_area * per_unit, state.damaged_area * per_unit,
                          state.dissipated_energy * per_unit, elastic * per_unit,
-                         interface * per_unit, st.external_work, jump)
+                         interface * per_unit, st.external_work, jump,
+                         problem.kinetic_energy() * per_unit, st.viscous_energy)
         history.append(rec)
         st.d, st.force, st.steps = d_new, f_new, len(history)
         if callback is not None:
@@ -183,6 +201,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
     arc = None
     arclength = problem.config.solver.method == "arclength"
     tau_min = 0.0
+    failures = 0  # consecutive failed arc-length steps
     while len(history) < MAX_STEPS:
         saved = problem.save()
         if st.mode == "arclength":
@@ -192,13 +211,18 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                     st.tau = _initial_tau(problem, arc, max_step / 4)
                 tau_min = st.tau * 1e-4
             s = problem.config.solver
-            result = arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton, problem.linear)
+            result = arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton, problem.linear,
+                              reuse=s.tangent_reuse, line_search=s.line_search == "backtracking")
             st.newton_iterations += result.iterations
             st.factorizations += result.factorizations
             if not result.converged:
                 problem.restore(saved)
                 st.rejected += 1
-                st.tau *= 0.5
+                failures += 1
+                st.tau *= 0.5 if failures == 1 else 0.25  # a second failure in a row: cut harder
+                if st.tau < tau_min and problem.config.solver.on_unstable == "stop":
+                    reason = f"path-following steps collapsed at d = {st.d:.6g} mm ({result.reason})"
+                    break
                 if st.tau < tau_min:
                     # the discrete path breaks up (the last ligament, a few quadrature points
                     # wide, snaps): jump as displacement control does, and flag it
@@ -215,7 +239,9 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 st.rejected += 1
                 st.tau *= max(0.2, 0.8 / max(state.opening_change, abs(d_try - st.d) / max_step))
                 continue
+            failures = 0
             f_try = problem.force_per_unit()
+            change = state.opening_change
             problem.commit()
             state = problem.state()
             st.step = d_try - st.d
@@ -223,8 +249,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             if st.force > st.peak_f:
                 st.peak_f, st.peak_d = st.force, st.d
             reason, separation = ended(state, past_peak=True)
-            if result.iterations <= 4:
-                st.tau *= 1.5
+            st.tau *= _growth(result, s.tangent_reuse, change)
             if on_accept is not None:
                 on_accept(rec, st)
             if reason:
@@ -233,6 +258,8 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         d_try = st.d + st.step
         if st.phase == "compress" and indentation > 0:
             d_try = max(d_try, -indentation)
+        if problem.timed:
+            problem.begin_time_step(abs(d_try - st.d) / cfg.speed)
         problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
         result = problem.relax() if jumped else problem.solve()
         st.newton_iterations += result.iterations
@@ -250,6 +277,10 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 continue
             st.step *= 0.5
             if abs(st.step) < min_step:
+                if problem.dynamic or problem.config.solver.on_unstable == "stop":
+                    kind = "time steps" if problem.dynamic else "steps"
+                    reason = f"{kind} collapsed at d = {st.d:.6g} mm during {st.phase} ({result.reason})"
+                    break
                 if st.phase == "retract":
                     log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
                     jump_attempts = _jump_attempts(max_step)
@@ -260,6 +291,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             continue
         state = problem.state()
         f_try = problem.force_per_unit()
+        change = state.opening_change
         if state.opening_change > 1 and abs(st.step) > min_step and not jumped:
             problem.restore(saved)
             st.rejected += 1
@@ -272,10 +304,14 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
             frac = (-preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
             st.step *= min(max(frac, 0.1), 0.95)
             continue
+        if problem.timed:
+            st.viscous_energy += problem.end_time_step() * per_unit
         problem.commit()
         state = problem.state()  # the figures of the committed state (damage includes this step)
         previous_force = st.force
-        rec = record(result, state, jumped, f_try, d_try)
+        # a step accepted at the smallest size although it broke the opening-change bound is a
+        # jump too: the path is discontinuous there
+        rec = record(result, state, jumped or change > 1, f_try, d_try)
         jumped = False
         if st.force > st.peak_f:
             st.peak_f, st.peak_d = st.force, st.d
@@ -292,8 +328,9 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 st.step = abs(st.step)
         else:
             reason, separation = ended(state, past_peak=st.d > st.peak_d)
-        if not reason and rec.phase == st.phase and result.iterations <= 4:
-            st.step = (1.5 * st.step) if abs(1.5 * st.step) <= max_step else math.copysign(max_step, st.step)
+        if not reason and rec.phase == st.phase:
+            grown = st.step * _growth(result, problem.config.solver.tangent_reuse, change)
+            st.step = grown if abs(grown) <= max_step else math.copysign(max_step, grown)
         if on_accept is not None:
             on_accept(rec, st)
         if reason:

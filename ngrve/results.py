@@ -180,7 +180,10 @@ class History:
         names = ("interface_contact|interface_outer" if cfg.geometry.model == "probe"
                  else "interface_pillar|interface_backing")
         region = mesh.Boundaries(names)
-        space = IntegrationRuleSpaceSurface(mesh, order=2 * cfg.mesh.order, definedon=region)
+        from .adhesion import interface_rule_order
+
+        order = int(self.attrs.get("interface_rule_order", interface_rule_order(cfg.mesh.order)))
+        space = IntegrationRuleSpaceSurface(mesh, order=order, definedon=region)
         gf = ng.GridFunction(space)
         if arrays["max_opening"].size != gf.vec.size:
             raise HistoryFileError(f"{self.path}: interface history of snapshot {state.snapshot.step} "

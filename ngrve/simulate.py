@@ -21,7 +21,7 @@ from typing import Callable
 
 import numpy as np
 
-from .adhesion import AdhesionProblem
+from .adhesion import AdhesionProblem, interface_rule_order
 from .config import Config
 from .errors import NgrveError
 from .history import HistoryWriter, part_path
@@ -131,7 +131,8 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     arrays = h.snapshot(info.step)
     state = ProtocolState(**json.loads(info.state))
     rows = info.step + 1
-    records = [StepRecord(**{k: _decode(h.history[k][i]) for k in StepRecord.__annotations__})
+    records = [StepRecord(**{k: _decode(h.history[k][i]) for k in StepRecord.__annotations__
+                             if k in h.history})  # columns added later take their defaults
                for i in range(rows)]
     stored = h.mesh_vertices()
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
@@ -158,7 +159,8 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                                        command_line=command_line, resume=resume is not None)
             problem = AdhesionProblem(config, model)
             if writer:
-                writer.set_attributes(dofs=problem.field.ndof)
+                writer.set_attributes(dofs=problem.field.ndof,
+                                      interface_rule_order=interface_rule_order(config.mesh.order))
             state = records = None
             if resume is not None:
                 prepare, state, records = resume

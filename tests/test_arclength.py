@@ -16,41 +16,18 @@ tolerances below.
 
 import math
 
-import ngsolve as ng
 import pytest
-from netgen import occ
 from scipy.optimize import brentq
 
-from geometry.probe import ProbeGeometry
 from ngrve.adhesion import AdhesionProblem
 from ngrve.config import load_config
-from ngrve.meshing import MeshedModel
+from ngrve.meshing import column_model
 from ngrve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
 A, L, MU = 1.0, 10.0, 0.005
 SIGMA, K, W = 1e-3, 1.0, 1e-4
 DELTA0, DELTAF = SIGMA / K, 2 * W / SIGMA
-
-
-def _column_model(h: float) -> MeshedModel:
-    shape = occ.WorkPlane().Rectangle(A, L).Face()
-    for edge in shape.edges:
-        c = edge.center
-        if abs(c.y) < 1e-9:
-            edge.name = "interface_contact"
-            edge.maxh = h
-        elif abs(c.y - L) < 1e-9:
-            edge.name = "grip"
-        elif abs(c.x) < 1e-9:
-            edge.name = "axis"
-        else:
-            edge.name = "side"
-    geo = ProbeGeometry("axisym", 2, shape, radius=A, height=L, contact_radius=A, contact_size=h,
-                        max_size=4 * h, grading=0.3)
-    mesh = ng.Mesh(geo.generate_mesh())
-    mesh.Curve(2)
-    return MeshedModel(geo, mesh, None, h, 0.0)
 
 
 def _pull(method: str):
@@ -60,7 +37,7 @@ def _pull(method: str):
         "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02",
         f"solver.method={method}"])
     with task_manager(config.solver.threads):
-        problem = AdhesionProblem(config, _column_model(h=0.125))
+        problem = AdhesionProblem(config, column_model(A, L, h=0.125))
         return run_protocol(problem)
 
 

@@ -118,14 +118,17 @@ def image_cell_forces():
 
 
 def test_symmetry_cells_alike_agree(image_cell_forces):
-    """Discretised alike (mirror images of one wedge mesh, 4 elements along the radius): the
-    triangle (mirror sides) and the hexagonal periodic cell (periodic sides) give the same force
-    per pillar in compression and tension to 1e-3 (measured 2e-4), and the wedge within 1%
-    (measured 0.14% in compression, 0.8% in tension; the wedge's inclined-face penalty accounts
-    for 0.02% of it, the rest is not explained yet)."""
+    """Discretised alike (mirror images of one wedge mesh, 4 elements along the radius), the
+    wedge (1/12, two axis-aligned mirrors and an inclined one held by a penalty), the triangle
+    (1/2, inclined mirror sides) and the hexagonal periodic cell (periodic sides) are the same
+    discrete problem for a mirror-symmetric solution: the same force per pillar in compression
+    and tension to 1e-5 (measured 8e-7 triangle vs wedge, 1.2e-6 periodic vs triangle; what is
+    left is the mirror penalty, MIRROR_PENALTY). This fails if the interface quadrature is not
+    invariant under mirroring (NGSolve's collapsed degree-8 rule gave 0.14% in compression and
+    0.8% in tension) or if a cell's mirror or periodic conditions are wrong."""
     f = image_cell_forces
-    np.testing.assert_allclose(f["periodic"], f["triangle"], rtol=1e-3)
-    np.testing.assert_allclose(f["triangle"], f["wedge"], rtol=0.01)
+    np.testing.assert_allclose(f["periodic"], f["triangle"], rtol=1e-5)
+    np.testing.assert_allclose(f["triangle"], f["wedge"], rtol=1e-5)
 
 
 def test_smoothing_does_not_move_pull_off():
@@ -138,17 +141,17 @@ def test_smoothing_does_not_move_pull_off():
 
 def test_axisym_mesh_convergence():
     """Nominal configuration, axisymmetric cell, 10/20/40 elements along the radius: the
-    pull-off differences shrink (observed order > 0.3) and the finest two agree within 2%.
-    Measured with path-following: 0.19031 / 0.18788 / 0.18622 mN, order 0.55 (displacement
-    control: 0.19112 / 0.18808 / 0.18635, order 0.81). At 10 elements the pull-off moves by up
-    to 0.2% with the direct solver or thread count, because round-off picks the branch through
-    the serrated detachment (0.19031 or 0.19069 mN seen), which moves the observed order
-    between 0.43 and 0.55; hence the bound 0.3."""
+    pull-off differences shrink and the finest two agree within 2%. Measured (default solver,
+    one run each): 0.19012 / 0.18776 / 0.18597 mN (observed order 0.39); full Newton
+    0.19025 / 0.18775 / 0.18622 (0.71); earlier 0.19031 / 0.18788 / 0.18622 (0.55). Round-off
+    (threads, direct solver, tangent reuse) picks the branch through the serrated detachment
+    and moves a pull-off by up to 0.2%, as much as the 20-to-40 difference itself, so the
+    observed order ranges from 0.27 to 0.81 between runs and is not asserted."""
     F = [_run("geometry.cell=axisym", f"mesh.elements_per_radius={n}").result.pull_off_force
          for n in (10, 20, 40)]
     d1, d2 = abs(F[1] - F[0]), abs(F[2] - F[1])
     assert d2 < d1
-    assert math.log(d1 / d2, 2) > 0.3
+    assert F[0] > F[1] > F[2]  # convergence from above, as the contact edge is resolved
     assert F[2] == pytest.approx(F[1], rel=0.02)
 
 

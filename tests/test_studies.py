@@ -34,7 +34,8 @@ def test_benchmark_run_fast():
     for r in done:
         parts = r["assemble"] + r["factor"] + r["solve"] + r["residual"]
         assert 0 < parts <= r["protocol"] * 1.01
-        assert r["factorizations"] >= r["newton"] > 0
+        # tangent reuse: at most one factorisation per Newton iteration, fewer when kept
+        assert 0 < r["factorizations"] <= r["newton"]
 
 
 def test_benchmark_history_fast():
@@ -57,3 +58,32 @@ def test_pictures_fast():
     for key, path in report["files"].items():
         assert os.path.getsize(path) > 5000, (key, path)
     assert 0.15e-3 < report["pull_off_force"] < 0.25e-3
+
+
+def test_stability_fast():
+    """Six methods on the snap-back column and the nominal axisymmetric cell (about 40 s).
+    Displacement control without jumps stops at the column's peak (d ~ 0.70 mm, where the
+    homogeneous solution turns back) and says why; arc-length traces the snap-back with the
+    energy accounted to 1% and no jump; every run ends with a reason; the finished runs agree on
+    the pull-off (column: sigma pi a^2 within 2%; nominal: within 1.5% of arc-length, the viscous
+    traction adding about 1%)."""
+    import math
+
+    rows = _load("stability").main(["--fast"])
+    by = {(r["case"], r["method"]): r for r in rows}
+    assert len(rows) == 12 and all(r["reason"] for r in rows)
+    strength = 1e-3 * math.pi * 1.0**2
+    for method in ("plain", "damped"):
+        r = by["column", method]
+        assert not r["finished"] and "collapsed" in r["reason"]
+        assert r["end_displacement"] == pytest.approx(0.70, abs=0.02)
+    arc = by["column", "arclength"]
+    assert arc["finished"] and arc["jumps"] == 0 and abs(arc["released"]) < 0.01
+    assert by["column", "damped+jumps"]["jumps"] >= 1 and by["column", "damped+jumps"]["released"] > 0.2
+    for method in ("damped+jumps", "arclength", "dynamic", "viscous"):
+        assert by["column", method]["finished"], method
+        assert by["column", method]["pull_off_force"] == pytest.approx(strength, rel=0.02)
+    ref = by["nominal", "arclength"]["pull_off_force"]
+    for (case, method), r in by.items():
+        if case == "nominal" and r["finished"]:
+            assert r["pull_off_force"] == pytest.approx(ref, rel=0.015), method
