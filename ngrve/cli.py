@@ -48,7 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
                              "file per case, plus index.csv")
     p_sweep.add_argument("study", metavar="STUDY.toml")
     p_sweep.add_argument("-o", "--output", required=True, metavar="FOLDER")
-    p_sweep.add_argument("--workers", type=int, help="parallel runs (default: cores / NGSolve threads)")
+    p_sweep.add_argument("--workers", type=int, help="parallel runs (default: cores / NGSolve threads; "
+                         "with --dask slurm: jobs, default one per case)")
+    p_sweep.add_argument("--dask", metavar="local|tcp://HOST:PORT|slurm",
+                         help="run the cases on Dask: a local cluster, the scheduler at that "
+                              "address, or SLURM jobs (pip install \"ngrve[cluster]\")")
 
     p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
     p_info.add_argument("files", nargs="+", metavar="OUT.h5")
@@ -184,19 +188,30 @@ def _info_row(h) -> dict[str, str]:
 
 
 def cmd_sweep(args, out=sys.stdout) -> int:
-    from .sweep import load_study, sweep
+    import contextlib
+
+    from .config import Config
+    from .sweep import check_dask_spec, dask_client, load_study, sweep
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be >= 1, got {args.workers}")
+    if args.dask is not None:
+        check_dask_spec(args.dask)
     cases = load_study(args.study, args.output)  # validates every case before any run
     print(f"{len(cases)} cases -> {args.output}", file=out)
+    client = contextlib.nullcontext()
+    if args.dask is not None:
+        threads = Config.from_toml(cases[0].config_toml).solver.threads
+        workers = args.workers or (len(cases) if args.dask == "slurm" else None)
+        client = dask_client(args.dask, workers=workers, threads=threads)
 
     def progress(row):
         force = row.get("pull_off_force")
         text = f"{force * 1e3:.5g} mN" if isinstance(force, float) else row.get("reason", "")
         print(f"  case {row['case']:3d} {row['status']:<8} {text}", file=out, flush=True)
 
-    rows = sweep(args.study, args.output, workers=args.workers, progress=progress)
+    with client as executor:
+        rows = sweep(args.study, args.output, workers=args.workers, executor=executor, progress=progress)
     failed = [r for r in rows if r["status"] == "failed"]
     print(f"index: {args.output}/index.csv ({len(rows) - len(failed)} finished, {len(failed)} failed)",
           file=out)

@@ -16,22 +16,32 @@ whose file exists is finished and skipped on a rerun, one with only ``case-KKK.h
 killed and is resumed. ``FOLDER/index.csv`` lists every case: its varied values, status
 (done, skipped, resumed, failed), the summary figures and the reason. A failing case is
 recorded and does not stop the others. Cases run through any ``concurrent.futures.Executor``
-(default: a local process pool with workers x NGSolve threads <= cores).
+(default: a local process pool with workers x NGSolve threads <= cores) or a Dask
+``distributed.Client`` (:func:`dask_client`: a local cluster, a scheduler address or SLURM jobs,
+``pip install "ngrve[cluster]"``); distributed is imported only when used.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
 import logging
 import multiprocessing
 import os
+import shutil
+import sys
+import threading
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
+from urllib.parse import urlsplit
 
 from .config import Config, ConfigError, _read_toml
+
+if TYPE_CHECKING:
+    import distributed
 
 log = logging.getLogger(__name__)
 
@@ -104,8 +114,18 @@ def _describe(values: dict) -> str:
     return ", ".join(f"{k} = {v}" for k, v in values.items()) or "base"
 
 
+# NGSolve's thread count and task manager are per process: one case at a time in a process,
+# also in a Dask worker given several threads
+_ONE_CASE = threading.Lock()
+
+
 def run_case(case: Case) -> dict:
     """Run (or skip, or resume) one case in this process; never raises."""
+    with _ONE_CASE:
+        return _run_case(case)
+
+
+def _run_case(case: Case) -> dict:
     from .history import part_path
     from .results import open_history
     from .simulate import resume, simulate
@@ -132,19 +152,39 @@ SUMMARY = ("pull_off_force", "apparent_pull_off_stress", "pull_off_displacement"
            "max_compression_force", "steps", "dofs", "wall_time_total", "reason")
 
 
+def _default_workers(threads: int, cases: int, cores: int) -> int:
+    """Parallel runs on one machine: workers x NGSolve threads <= cores."""
+    return max(1, cores // threads) if threads else min(cores, cases)
+
+
+def _is_dask_client(executor) -> bool:
+    distributed = sys.modules.get("distributed")  # no Client without distributed imported
+    return distributed is not None and isinstance(executor, distributed.Client)
+
+
 def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | None = None,
-          executor: Executor | None = None, progress: Callable[[dict], None] | None = None) -> list[dict]:
+          executor: Executor | distributed.Client | None = None,
+          progress: Callable[[dict], None] | None = None) -> list[dict]:
     """Run every case of ``study`` into ``folder``; returns the index rows (also written to
-    ``folder/index.csv``). ``executor`` (e.g. a Dask ``distributed.Client``'s
-    ``get_executor()``) replaces the default process pool of ``workers`` processes."""
+    ``folder/index.csv``). ``executor``, a ``concurrent.futures.Executor`` or a Dask
+    ``distributed.Client`` (see :func:`dask_client`; its cluster then sets the workers),
+    replaces the default process pool of ``workers`` processes. ``progress`` gets each row, in
+    case order."""
+    client = executor if _is_dask_client(executor) else None
+    remote = False  # workers elsewhere: solver.threads = 0 is all the cores each may use there
+    if client is not None:
+        folder = Path(folder).absolute()  # the workers' working directory may be another one
+        executor = client.get_executor(pure=False)  # pure: a rerun could get the earlier rows
+        workers = _dask_local_workers(client)
+        remote = workers is None
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     cases = load_study(study, folder)
     cores = os.cpu_count() or 1
     threads = Config.from_toml(cases[0].config_toml).solver.threads
     if workers is None:
-        workers = max(1, cores // threads) if threads else min(cores, len(cases))
-    if threads == 0:  # share the cores between the workers
+        workers = _default_workers(threads, len(cases), cores)
+    if threads == 0 and not remote:  # share the cores between the workers
         per = max(1, cores // workers)
         cases = [Case(c.number, c.values, _with_threads(c.config_toml, per), c.path) for c in cases]
     rows = []
@@ -168,3 +208,87 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
         writer.writeheader()
         writer.writerows(rows)
     return rows
+
+
+def _dask_local_workers(client) -> int | None:
+    """Worker processes of a Client's LocalCluster (they share this machine's cores); None for
+    other clusters."""
+    from distributed import LocalCluster
+
+    info = client.scheduler_info(n_workers=-1)["workers"].values()
+    if any(w.get("nthreads", 1) > 1 for w in info):
+        log.warning("Dask workers with several threads run one ngrve case at a time each; "
+                    "start them with one thread (dask worker --nthreads 1)")
+    return max(1, len(info)) if isinstance(client.cluster, LocalCluster) else None
+
+
+def check_dask_spec(spec: str) -> str:
+    """``spec`` checked: ``"local"``, ``"slurm"`` or a scheduler address ``tcp://host:port``."""
+    if spec in ("local", "slurm"):
+        return spec
+    try:
+        url = urlsplit(spec)
+        ok = url.scheme in ("tcp", "tls") and url.hostname and url.port and not url.path.strip("/")
+    except ValueError:
+        ok = False
+    if not ok:
+        raise ConfigError("--dask", f"must be local, slurm or a scheduler address tcp://host:port, "
+                                    f"got {spec!r}")
+    return spec
+
+
+@contextlib.contextmanager
+def dask_client(spec: str, workers: int | None = None, threads: int = 1, memory: str | None = None):
+    """A Dask ``distributed.Client`` for :func:`sweep`, closed (with the cluster it started) on
+    exit. ``spec``:
+
+    - ``"local"``: a LocalCluster of ``workers`` processes with one Dask thread each (default:
+      cores / ``threads``, so workers x NGSolve threads <= cores, as the process pool);
+    - ``"tcp://host:port"``: the running scheduler there (its workers need ngrve installed and
+      the output folder at the same path; ``workers`` and ``threads`` are the cluster's);
+    - ``"slurm"``: a dask_jobqueue SLURMCluster scaled to ``workers`` jobs (default 1), each one
+      Dask worker with one thread booking ``threads`` CPUs (at least 1; ``--cpus-per-task``) and
+      ``memory``; queue, account, walltime and a missing ``memory`` come from Dask's jobqueue
+      configuration (``~/.config/dask/jobqueue.yaml``).
+
+    ``threads`` is the NGSolve threads of each case (``solver.threads``; 0 = all cores).
+    """
+    spec = check_dask_spec(spec)
+    if spec not in ("local", "slurm") and workers:
+        log.warning("workers = %d ignored: the scheduler at %s has its own workers", workers, spec)
+    try:
+        import distributed
+        if spec == "slurm":
+            import dask_jobqueue
+    except ImportError as exc:
+        raise ConfigError("--dask", f"needs {exc.name} (pip install \"ngrve[cluster]\")") from None
+    cluster = None
+    try:
+        if spec == "local":
+            cores = os.cpu_count() or 1
+            workers = workers or _default_workers(threads, cores, cores)
+            if threads and workers * threads > cores:
+                log.warning("%d Dask workers x %d NGSolve threads exceed the %d cores",
+                            workers, threads, cores)
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        elif spec == "slurm":
+            if shutil.which("sbatch") is None:
+                raise ConfigError("--dask", "slurm: no sbatch here (run on a SLURM login node)")
+            kwargs = {"memory": memory} if memory else {}
+            try:
+                cluster = dask_jobqueue.SLURMCluster(cores=1, processes=1, job_cpu=max(1, threads), **kwargs)
+            except ValueError as exc:  # e.g. no memory given: a long message with an example
+                first = str(exc).splitlines()[0].removesuffix(", for example:")
+                raise ConfigError("--dask", f"slurm: {first} (memory: jobqueue.slurm.memory in "
+                                            "~/.config/dask/jobqueue.yaml)") from None
+            cluster.scale(jobs=workers or 1)
+        try:
+            client = distributed.Client(cluster or spec, timeout="20s")
+        except OSError as exc:
+            raise ConfigError("--dask", f"no Dask scheduler at {spec}: {str(exc).splitlines()[0]}") from None
+        log.info("Dask dashboard: %s", client.dashboard_link)
+        with client:
+            yield client
+    finally:
+        if cluster is not None:
+            cluster.close()

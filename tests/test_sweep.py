@@ -111,3 +111,54 @@ def test_sweep_skips_resumes_and_records_failures(tmp_path):
 
     again = sweep(study, out, workers=1)
     assert [r["status"] for r in again] == ["skipped", "skipped", "failed"]
+
+
+def test_sweep_on_a_dask_local_cluster(tmp_path):
+    """The Dask path (a LocalCluster of one process with one thread) gives the pull-off of the
+    process pool for every case, the same statuses and index, and skips finished cases on a
+    rerun, through the same client and through ``ngrve sweep --dask local``."""
+    pytest.importorskip("distributed")
+    from ngrve.sweep import dask_client
+
+    study = _study(tmp_path, """
+[zip]
+"geometry.spacing" = [0.128, 0.256, 0.256]
+"mesh.build" = ["netgen", "netgen", "wedge_images"]
+""")
+    rows = []
+    with dask_client("local", workers=1, threads=1) as client:
+        dask_rows = sweep(study, tmp_path / "dask", executor=client, progress=rows.append)
+        again = sweep(study, tmp_path / "dask", executor=client)  # same tasks: not taken from a cache
+    assert [r["case"] for r in rows] == [1, 2, 3]  # progress in case order, as with the pool
+    assert [r["status"] for r in dask_rows] == ["done", "done", "failed"]
+    assert "mesh.build" in dask_rows[2]["reason"]
+    assert [r["status"] for r in again] == ["skipped", "skipped", "failed"]
+
+    pool_rows = sweep(study, tmp_path / "pool", workers=1)
+    assert [r["status"] for r in pool_rows] == ["done", "done", "failed"]
+    for d, p in zip(dask_rows[:2], pool_rows[:2]):
+        assert d["pull_off_force"] > 0
+        assert d["pull_off_force"] == pytest.approx(p["pull_off_force"], rel=1e-9)
+
+    result = subprocess.run([sys.executable, "-m", "ngrve", "sweep", str(study), "-o", str(tmp_path / "dask"),
+                             "--dask", "local", "--workers", "1"], capture_output=True, text=True)
+    assert result.returncode == 1, result.stderr  # the failed case
+    assert result.stdout.count("skipped") == 2
+    with open(tmp_path / "dask" / "index.csv") as f:
+        index = list(csv.DictReader(f))
+    assert [r["status"] for r in index] == ["skipped", "skipped", "failed"]
+    assert [float(r["pull_off_force"]) for r in index[:2]] == [r["pull_off_force"] for r in dask_rows[:2]]
+
+
+def test_dask_option_refused_before_running(tmp_path, monkeypatch):
+    from ngrve.sweep import dask_client
+
+    study = _study(tmp_path, '[vary]\n"geometry.spacing" = [0.256]\n')
+    result = subprocess.run([sys.executable, "-m", "ngrve", "sweep", str(study), "-o", str(tmp_path / "out"),
+                             "--dask", "tcp://nowhere"], capture_output=True, text=True)
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert "--dask" in result.stderr and not (tmp_path / "out").exists()
+    monkeypatch.setitem(sys.modules, "distributed", None)  # not installed
+    with pytest.raises(ConfigError, match=r'--dask: needs distributed \(pip install "ngrve\[cluster\]"\)'):
+        with dask_client("local"):
+            pass
