@@ -51,6 +51,7 @@ from . import __version__
 from .errors import ConfigError, NgrveError
 
 SCHEMA = "ngrve-history/0.2"
+STR_LENGTH = 16  # bytes of the string columns of history/ (phase)
 PART = ".part"
 
 UNITS = {
@@ -68,6 +69,11 @@ UNITS = {
     "bonded": "1", "separation_at_last_step": "mm", "grip_displacement": "mm",
     "vertices": "mm",
 }
+
+
+def _fixed(text: str) -> np.bytes_:
+    """A fixed-length string attribute (stored in the object header, not the global heap)."""
+    return np.bytes_(text.encode())
 
 
 class OutputError(NgrveError):
@@ -158,7 +164,9 @@ class HistoryWriter:
         step = None
         for name in self.fields:
             kind = self._record_type.__annotations__[name]
-            dtype = h5py.string_dtype() if kind in ("str", str) else (
+            # fixed-length strings: variable-length ones live in the file's global heap, which a
+            # SIGKILL in mid-write can leave damaged for the writes of a resumed run
+            dtype = h5py.string_dtype(length=STR_LENGTH) if kind in ("str", str) else (
                 "i8" if kind in ("int", int, "bool", bool) else "f8")
             ds = group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
             ds.attrs["units"] = UNITS.get(name, "")
@@ -219,10 +227,10 @@ class HistoryWriter:
                             if old <= set(labels):
                                 del snaps[other]  # kept for nothing else
                             else:
-                                snaps[other].attrs["labels"] = json.dumps(sorted(old - set(labels)))
+                                snaps[other].attrs["labels"] = _fixed(json.dumps(sorted(old - set(labels))))
             if name in snaps and snaps[name].attrs.get("written", 0):
                 old = json.loads(snaps[name].attrs["labels"])
-                snaps[name].attrs["labels"] = json.dumps(sorted(set(old) | set(labels)))
+                snaps[name].attrs["labels"] = _fixed(json.dumps(sorted(set(old) | set(labels))))
                 self.file.flush()
                 return
             if name in snaps:
@@ -233,9 +241,9 @@ class HistoryWriter:
                 if key in UNITS:
                     ds.attrs["units"] = UNITS[key]
             g.attrs["step"] = step
-            g.attrs["labels"] = json.dumps(sorted(set(labels)))
+            g.attrs["labels"] = _fixed(json.dumps(sorted(set(labels))))
             g.attrs["displacement"] = float(np.asarray(arrays.get("grip_displacement", np.nan)))
-            g.attrs["state"] = json.dumps(state or {})
+            g.attrs["state"] = _fixed(json.dumps(state or {}))
             g.attrs["written"] = 1
             self.file.flush()
         self._guard(f"snapshot {step}", write)
