@@ -119,6 +119,16 @@ def _describe(values: dict) -> str:
 _ONE_CASE = threading.Lock()
 
 
+def _same_run(a: Config, b: Config) -> bool:
+    """The same run up to the NGSolve thread count (which a rerun with other workers changes)."""
+    import dataclasses
+
+    def strip(c):
+        return dataclasses.replace(c, solver=dataclasses.replace(c.solver, threads=0))
+
+    return strip(a) == strip(b)
+
+
 def run_case(case: Case) -> dict:
     """Run (or skip, or resume) one case in this process; never raises."""
     with _ONE_CASE:
@@ -132,6 +142,10 @@ def _run_case(case: Case) -> dict:
 
     row = {"case": case.number, **case.values, "file": os.path.basename(case.path)}
     try:
+        if os.path.exists(case.path) or os.path.exists(part_path(case.path)):
+            if not _same_run(open_history(case.path).config, Config.from_toml(case.config_toml)):
+                raise ConfigError("study", f"{case.path} holds a run of another config (the study "
+                                           "changed?): remove it or use another folder")
         if os.path.exists(case.path):
             status = "skipped"
         elif os.path.exists(part_path(case.path)):

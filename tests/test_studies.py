@@ -87,3 +87,27 @@ def test_stability_fast():
     for (case, method), r in by.items():
         if case == "nominal" and r["finished"]:
             assert r["pull_off_force"] == pytest.approx(ref, rel=0.015), method
+
+
+def test_parametric_fast():
+    """Table 2 on the axisymmetric cell at 8 el/r (gap reading, czm3): all nine separate; the
+    paper's findings: pull-off per pillar lower at s = 0.128 than at 0.256 mm; configuration 7
+    (s = 0.512, h/2r = 0.25) alone touches the backing layer and has the highest pull-off and
+    apparent stress; otherwise the apparent stress falls with spacing."""
+    report = _load("parametric").main(["--fast"])
+    assert not report["failed"], report["failed"]
+    by = {r["config"]: r for r in report["summary"]}
+    assert len(by) == 9
+    for h in range(3):  # same aspect ratio, s = 0.128 vs 0.256
+        assert by[1 + h]["F_mean"] < by[4 + h]["F_mean"]
+    assert [c for c, r in by.items() if r["backing"]] == [7]
+    assert by[7]["F_mean"] == max(r["F_mean"] for r in by.values())
+    assert by[7]["S_mean"] > by[4]["S_mean"]
+    for h in range(3):
+        S = [by[3 * k + 1 + h]["S_mean"] for k in range(3)]
+        if h == 0:
+            assert S[0] > S[1]
+        else:
+            assert S[0] > S[1] > S[2]
+    for key in ("fig8", "fig9", "fig10_1", "fig10_5", "fig10_7"):
+        assert pathlib.Path(report["files"][key]).stat().st_size > 5000

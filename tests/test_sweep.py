@@ -73,10 +73,9 @@ def test_sweep_skips_resumes_and_records_failures(tmp_path):
     # case 2 is killed mid-run before the sweep starts: the sweep must resume it
     cases = load_study(study, out)
     out.mkdir()
-    args = ["--set", "geometry.cell=axisym", "--set", "mesh.elements_per_radius=6",
-            "--set", "solver.threads=1", "--set", "geometry.spacing=0.256",
-            "--set", "output.snapshot_every=5"]
-    proc = subprocess.Popen([sys.executable, "-m", "ngrve", "run", *args, "-o", cases[1].path],
+    own = tmp_path / "case2.toml"  # the case's own config (the sweep refuses another one's file)
+    own.write_text(cases[1].config_toml)
+    proc = subprocess.Popen([sys.executable, "-m", "ngrve", "run", str(own)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     part = cases[1].path + ".part"
     deadline = time.time() + 120
@@ -162,3 +161,14 @@ def test_dask_option_refused_before_running(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match=r'--dask: needs distributed \(pip install "ngrve\[cluster\]"\)'):
         with dask_client("local"):
             pass
+
+
+def test_changed_study_refuses_stale_files(tmp_path):
+    """A case file left by another config in the folder is not skipped as finished: the case
+    fails with a reason that says so, and the file is kept."""
+    folder = tmp_path / "out"
+    first = sweep(_study(tmp_path, '[vary]\n"geometry.spacing" = [0.256]\n'), folder, workers=1)
+    assert first[0]["status"] == "done"
+    rows = sweep(_study(tmp_path, '[vary]\n"geometry.spacing" = [0.128]\n'), folder, workers=1)
+    assert rows[0]["status"] == "failed" and "another config" in rows[0]["reason"]
+    assert (folder / first[0]["file"]).exists()
