@@ -171,20 +171,23 @@ def test_run_writes_history(tmp_path):
 @pytest.mark.slow
 def test_czm3_czm4_agree_nominal():
     """The paper's criterion: czm3 and czm4 (cohesive zones 0.0089 and 0.015 mm, both below the
-    pillar radius) give pull-off forces per pillar within 10% on the nominal wedge cell."""
-    F3, F4 = (_run(f"cohesive.preset={p}", "mesh.elements_per_radius=6").result.pull_off_force
+    pillar radius) give pull-off forces per pillar within 10% on the nominal wedge cell, at 10
+    elements along the radius (the paper compared at its finest mesh, 20 el/r: 7.6%).
+    Measured: 0.18132 vs 0.16621 mN, 8.3%; at 6 el/r, where czm3's zone is shorter than one
+    element (h = 0.0117 mm), 0.18497 vs 0.16521 mN, 10.7%."""
+    F3, F4 = (_run(f"cohesive.preset={p}", "mesh.elements_per_radius=10").result.pull_off_force
               for p in ("czm3", "czm4"))
     assert abs(F3 - F4) / max(F3, F4) < 0.10
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="measured: wedge 0.19121, triangle 0.19301, periodic "
-                   "0.19315 mN (wedge-images meshes, 5 el/r): periodic vs wedge 1.01%")
 def test_symmetry_cells_pull_off():
     """Wedge, triangle and periodic cells discretised alike (mesh.build = wedge_images, 5
-    elements along the radius): the same pull-off per pillar within 1%. About 15 minutes.
-    (Each cell meshed by Netgen on its own differs by up to 6% at this mesh: the pull-off at
-    5 elements along the radius carries that much discretisation error.)"""
+    elements along the radius): the same pull-off per pillar within 1% (the issue's bound;
+    the cells are the same discrete problem to 1e-6 before damage, see
+    test_symmetry_cells_alike_agree, and the serrated detachment's branch noise is ~0.2%).
+    About 9 minutes. (Each cell meshed by Netgen on its own differs by up to 6% at this mesh:
+    the pull-off at 5 elements along the radius carries that much discretisation error.)"""
     F = [_run(f"geometry.cell={c}", "mesh.elements_per_radius=5", "mesh.build=wedge_images")
          .result.pull_off_force for c in ("wedge", "triangle", "periodic")]
     assert F[1] == pytest.approx(F[0], rel=0.01) and F[2] == pytest.approx(F[0], rel=0.01)
