@@ -90,19 +90,25 @@ def test_stability_fast():
 
 
 def test_parametric_fast():
-    """Table 2 on the axisymmetric cell at 8 el/r (gap reading, czm3): all nine separate; the
-    paper's findings: pull-off per pillar lower at s = 0.128 than at 0.256 mm; configuration 7
+    """Table 2 on the wedge at 4 el/r (gap reading, czm3): all nine separate; configuration 7
     (s = 0.512, h/2r = 0.25) alone touches the backing layer and has the highest pull-off and
-    apparent stress; otherwise the apparent stress falls with spacing."""
+    apparent stress; otherwise the pull-off per pillar depends on the spacing by less than 5%
+    (measured 2.9% at 4 el/r, 1.8% between the means over 6/8/10 el/r)
+    and not on the height, and the apparent stress falls with spacing. (The paper's "lower
+    pull-off at s = 0.128 than at 0.256" is not asserted: measured at 4/6/8/10 el/r the
+    0.128 - 0.256 difference is -2.8% / -0.8% / +1.4% / +2.1%, the sign of the mesh.)"""
     report = _load("parametric").main(["--fast"])
     assert not report["failed"], report["failed"]
     by = {r["config"]: r for r in report["summary"]}
     assert len(by) == 9
-    for h in range(3):  # same aspect ratio, s = 0.128 vs 0.256
-        assert by[1 + h]["F_mean"] < by[4 + h]["F_mean"]
     assert [c for c, r in by.items() if r["backing"]] == [7]
     assert by[7]["F_mean"] == max(r["F_mean"] for r in by.values())
-    assert by[7]["S_mean"] > by[4]["S_mean"]
+    assert by[7]["F_mean"] > 3 * by[8]["F_mean"] and by[7]["S_mean"] > by[4]["S_mean"]
+    others = [r["F_mean"] for c, r in by.items() if c != 7]
+    assert max(others) < 1.05 * min(others)
+    for s in range(3):  # the height does not matter without backing contact
+        F = [by[3 * s + 1 + h]["F_mean"] for h in range(3) if 3 * s + 1 + h != 7]
+        assert max(F) == pytest.approx(min(F), rel=1e-3)
     for h in range(3):
         S = [by[3 * k + 1 + h]["S_mean"] for k in range(3)]
         if h == 0:
