@@ -1,0 +1,74 @@
+"""Analytic reference solutions (SPEC "Analytic anchors"), linear-elastic limits; mm, N, MPa.
+
+- Hertz, rigid flat on an elastic sphere (or rigid sphere on a half-space), no adhesion:
+      F = (4/3) E* R^(1/2) d^(3/2),   a = sqrt(R d)                          (a << R)
+- JKR: pull-off (fixed load and fixed grips alike) F = (3/2) pi w R; zero-load contact radius
+      a0^3 = 9 pi w R^2 / (2 E*)
+- DMT: F = 2 pi w R
+- Maugis parameter lambda = 2 sigma (R / (pi w K^2))^(1/3), K = 4 E* / 3 (JKR when lambda > ~5,
+  DMT when < ~0.1), and the Maugis-Dugdale pull-off between them by the fit of Pietrement and
+  Troyon (J. Colloid Interface Sci. 226 (2000) 166), within about 1% of Maugis's solution:
+      F / (pi w R) = 7/4 - (1/4) (4.04 lambda^(1/4) - 1) / (4.04 lambda^(1/4) + 1)
+- Kendall, rigid flat punch of radius a on a half-space: F = sqrt(8 pi E* w a^3)
+  (cohesive zone << a)
+- strength limit of a flat punch: F = sigma pi a^2 (cohesive zone >> a)
+- Hillerborg cohesive-zone length l = E* w / sigma^2
+
+E* is the plane-strain modulus E / (1 - nu^2) (4 mu for an incompressible solid).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def hertz_force(E_star: float, R: float, d: float) -> float:
+    """Hertz force (N) of indentation d (mm) of a sphere of radius R (mm)."""
+    return 4.0 / 3.0 * E_star * math.sqrt(R) * d**1.5
+
+
+def hertz_radius(R: float, d: float) -> float:
+    """Hertz contact radius (mm)."""
+    return math.sqrt(R * d)
+
+
+def jkr_pull_off(w: float, R: float) -> float:
+    """JKR pull-off force (N)."""
+    return 1.5 * math.pi * w * R
+
+
+def jkr_zero_load_radius(w: float, R: float, E_star: float) -> float:
+    """JKR contact radius at zero load (mm)."""
+    return (9 * math.pi * w * R**2 / (2 * E_star)) ** (1.0 / 3.0)
+
+
+def dmt_pull_off(w: float, R: float) -> float:
+    """DMT pull-off force (N)."""
+    return 2 * math.pi * w * R
+
+
+def maugis_parameter(sigma: float, R: float, w: float, E_star: float) -> float:
+    """Maugis's transition parameter lambda (dimensionless)."""
+    K = 4 * E_star / 3
+    return 2 * sigma * (R / (math.pi * w * K**2)) ** (1.0 / 3.0)
+
+
+def maugis_dugdale_pull_off(sigma: float, R: float, w: float, E_star: float) -> float:
+    """Maugis-Dugdale pull-off force (N), Pietrement-Troyon fit."""
+    s = 4.04 * maugis_parameter(sigma, R, w, E_star) ** 0.25
+    return math.pi * w * R * (1.75 - 0.25 * (s - 1) / (s + 1))
+
+
+def kendall_pull_off(E_star: float, w: float, a: float) -> float:
+    """Kendall's flat-punch pull-off force (N)."""
+    return math.sqrt(8 * math.pi * E_star * w * a**3)
+
+
+def strength_limit(sigma: float, a: float) -> float:
+    """Flat punch whose cohesive zone exceeds its radius: sigma pi a^2 (N)."""
+    return sigma * math.pi * a**2
+
+
+def cohesive_zone_length(E_star: float, w: float, sigma: float) -> float:
+    """Hillerborg length E* w / sigma^2 (mm)."""
+    return E_star * w / sigma**2
