@@ -488,6 +488,14 @@ class AdhesionProblem:
                           (self.field.volume_weight() * phi).Compile())
         return self._ecfs
 
+    def admissible(self) -> bool:
+        """False if an element is turned inside out somewhere (J <= 0 at a quadrature point):
+        the bulk energy, with its ln J, is not finite there, while the residual, with 1/J, can
+        still vanish, so Newton may converge to such a state (seen after relaxation jumps at
+        the very end of detachment)."""
+        bulk, _ = self._energy_cfs()
+        return math.isfinite(ng.Integrate(bulk * ng.dx, self.model.mesh))
+
     def energies(self) -> tuple[float, float]:
         """(bulk elastic energy, interface potential) of the cell, N mm. The interface potential
         is the energy stored in the (secant-damaged) cohesive and contact springs."""

@@ -28,6 +28,7 @@ checkpointed after any accepted step and resumed from it (:mod:`ngrve.simulate`)
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -113,6 +114,15 @@ class RunResult:
         d.pop("history")
         return d
 
+
+
+def _checked(problem: AdhesionProblem, result):
+    """A converged result whose state has an inverted element counts as failed (the step is
+    then cut, or the next jump attempt tried)."""
+    if result.converged and not problem.admissible():
+        log.info("converged to a state with an inverted element: rejected")
+        return dataclasses.replace(result, converged=False, reason="inverted_element")
+    return result
 
 
 def _growth(result, reuse: float, change: float) -> float:
@@ -211,8 +221,9 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                     st.tau = _initial_tau(problem, arc, max_step / 4)
                 tau_min = st.tau * 1e-4
             s = problem.config.solver
-            result = arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton, problem.linear,
-                              reuse=s.tangent_reuse, line_search=s.line_search == "backtracking")
+            result = _checked(problem, arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton,
+                                                problem.linear, reuse=s.tangent_reuse,
+                                                line_search=s.line_search == "backtracking"))
             st.newton_iterations += result.iterations
             st.factorizations += result.factorizations
             if not result.converged:
@@ -261,7 +272,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         if problem.timed:
             problem.begin_time_step(abs(d_try - st.d) / cfg.speed)
         problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
-        result = problem.relax() if jumped else problem.solve()
+        result = _checked(problem, problem.relax() if jumped else problem.solve())
         st.newton_iterations += result.iterations
         st.factorizations += result.factorizations
         if not result.converged:
