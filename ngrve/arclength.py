@@ -8,12 +8,20 @@ step of size tau (Verhoosel, Remmers and Gutierrez, IJNME 2009, in its opening f
       c(U) = int_Gamma b g(X + u) dA,   c(U) - c(U_n) = tau   (mm^3),
   which rises monotonically through a detachment, also where the grip has to move back
   (snap-back), so it passes turning points of d.
+- ``riks``: the Riks/Crisfield normal-plane constraint on the displacement DOFs (grip DOFs
+  included, so d enters through them), about the direction t of the last accepted step
+  (at the start: the equilibrium tangent, oriented so that the opening integral grows),
+      t . (U - U_n) = tau,   |t| = 1   (mm),
+  a linearised (updated normal plane) form of Crisfield's cylinder ||U - U_n|| = tau that
+  keeps the bordered solve below. It measures the whole body's motion, of which the
+  detaching rim is a small part, so it needs far smaller steps through localised softening
+  than the opening form: the reason Verhoosel et al. proposed the latter. Its plane also
+  cuts the elastic unloading branch (damage frozen) past a peak; a riks step that closes the
+  interface (the opening integral falls) is rejected as "unloading" and the step cut.
 
 Each iteration solves the bordered system by two back-substitutions with one factorisation:
 K_ff a = -R_f, K_ff b = -(K e)_f, dU = a + dd (b + e), and dd from the linearised constraint
 g . dU = -(c - c_n - tau), g = dc/dU; residual backtracking as in :mod:`ngrve.newton`.
-(A Crisfield cylinder constraint is not offered: tried here, its predictor overshot past the
-peak of the snap-back column of the tests and the steps collapsed.)
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ from .newton import DirectSolver, NewtonResult
 
 log = logging.getLogger(__name__)
 
-CONSTRAINTS = ("opening",)
+CONSTRAINTS = ("opening", "riks")
 CONSTRAINT_TOL = 1e-6  # |constraint residual| / tau at convergence
 
 
@@ -51,22 +59,70 @@ class PathConstraint:
         self._form += ng.Variation((w * p.b * p.opening(u_trial)).Compile() * ds)
         self._ds = ds
         self.grad = p.field.gfu.vec.CreateVector()
+        # riks: the displacement DOFs that move (free or grip), and the direction t
+        moving = np.array(list(p.free), dtype=bool) | (p.grip_indicator.vec.FV().NumPy() != 0)
+        self._mask = np.zeros(p.field.ndof, dtype=bool)
+        for c in range(len(p.field.components)):
+            r = p.field.dofs_of(c)
+            self._mask[r.start:r.stop] = moving[r.start:r.stop]
+        self.direction: np.ndarray | None = None
+        self.U_n = None
 
     # values and gradients at the current solution
     def opening_integral(self) -> float:
         return ng.Integrate(self._value_cf * self._ds, self.problem.model.mesh)
 
-    def begin(self) -> None:
-        """Store the start of a step (U_n, d_n, c_n)."""
+    def _unit(self, v: np.ndarray) -> np.ndarray | None:
+        t = np.where(self._mask, v, 0.0)
+        n = float(np.linalg.norm(t))
+        return t / n if n > 0 else None
+
+    def initial_tau(self, dd: float) -> float:
+        """Arc length of a first step: the constraint's change along the equilibrium tangent
+        for a grip step dd (riks: also its direction, oriented so that the opening grows)."""
         p = self.problem
-        self.U_n = p.field.gfu.vec.CreateVector()
-        self.U_n.data = p.field.gfu.vec
+        before = self.opening_integral()
+        saved = p.save()
+        U0 = p.field.gfu.vec.FV().NumPy().copy()
+        p.set_grip(p.grip_displacement + dd)
+        change = self.opening_integral() - before
+        dU = p.field.gfu.vec.FV().NumPy() - U0
+        p.restore(saved)
+        if self.kind == "opening":
+            return max(abs(change), 1e-12)
+        t = self._unit(dU if change >= 0 else -dU)
+        if t is None:
+            raise ValueError("riks constraint: the tangent predictor does not move the body")
+        self.direction = t
+        return max(float(np.dot(t, dU)) * math.copysign(1.0, change), 1e-15)
+
+    def begin(self) -> None:
+        """Store the start of a step (U_n, d_n, c_n); riks: after an accepted step (U moved
+        since the last start), the direction becomes that step's secant."""
+        p = self.problem
+        U = p.field.gfu.vec
+        if self.kind == "riks" and self.U_n is not None:
+            secant = self._unit(U.FV().NumPy() - self.U_n.FV().NumPy())
+            if secant is not None:
+                self.direction = secant
+        if self.U_n is None:
+            self.U_n = U.CreateVector()
+        self.U_n.data = U
         self.d_n = p.grip_displacement
         self.c_n = self.opening_integral()
+        if self.kind == "opening":
+            pass
+        elif self.direction is None:
+            raise ValueError("riks constraint: no direction (call initial_tau first)")
+        else:
+            self._t_dot_U_n = float(np.dot(self.direction, self.U_n.FV().NumPy()))
 
     def residual_and_gradient(self, tau: float) -> tuple[float, np.ndarray]:
         """(constraint residual, dc/dU as numpy array) at the current U (c does not depend on
         the grip displacement directly, only through the grip DOFs of U)."""
+        if self.kind == "riks":
+            t = self.direction
+            return float(np.dot(t, self.problem.field.gfu.vec.FV().NumPy())) - self._t_dot_U_n - tau, t
         self._form.Apply(self.problem.field.gfu.vec, self.grad)
         return self.opening_integral() - self.c_n - tau, self.grad.FV().NumPy()
 
@@ -178,6 +234,11 @@ def _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reus
         log.debug("arc it %d merit %.3e alpha %.3g dd %.3e%s", it, m, alpha, dd,
                   "" if fresh else " (kept tangent)")
         if m <= tol:
+            if constraint.kind == "riks" and constraint.opening_integral() < constraint.c_n:
+                # the normal plane also cuts the elastic unloading branch (damage frozen), an
+                # equilibrium path too: a step onto it is not the detachment being traced
+                reason = "unloading"
+                break
             p.grip_displacement = d
             return NewtonResult(True, it, m, "converged", linear.factorizations - start)
     U.data = constraint.U_n

@@ -134,7 +134,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         1/2)^2 / 4; gamma > 1/2 damps the high frequencies that a snap excites (0.5: none).
     ``arc_constraint = "opening"``
         ``"opening"``: the bonded-area integral of the normal opening grows by each arc step
-        (the only constraint so far).
+        (mm^3; Verhoosel et al. 2009) | ``"riks"``: the Riks/Crisfield normal-plane constraint
+        on the displacement DOFs about the last step's direction (mm).
     ``inverse = "auto"``
         ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
     ``threads = 0``
@@ -204,7 +205,7 @@ PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential"]
 Activation = Literal["contact", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
-ArcConstraint = Literal["opening"]
+ArcConstraint = Literal["opening", "riks"]
 LineSearch = Literal["backtracking", "none"]
 OnUnstable = Literal["jump", "stop"]
 MeshBuild = Literal["netgen", "wedge_images"]

@@ -140,17 +140,6 @@ def _jump_attempts(max_step: float) -> list[tuple[str, float]]:
     return [("rigid", max_step / 4), ("tangent", max_step / 4), ("rigid", max_step)]
 
 
-def _initial_tau(problem: AdhesionProblem, arc: PathConstraint, dd: float) -> float:
-    """Arc length of the first path-following step: the change of the opening integral along
-    the tangent for a grip step dd."""
-    before = arc.opening_integral()
-    saved = problem.save()
-    problem.set_grip(problem.grip_displacement + dd)
-    change = arc.opening_integral() - before
-    problem.restore(saved)
-    return max(abs(change), 1e-12)
-
-
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
                  min_step: float | None = None, state: ProtocolState | None = None,
                  history: list[StepRecord] | None = None,
@@ -217,8 +206,11 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         if st.mode == "arclength":
             if arc is None:
                 arc = PathConstraint(problem, problem.config.solver.arc_constraint)
-                if st.tau <= 0:  # first arc step: the opening change of a max_step / 4 step
-                    st.tau = _initial_tau(problem, arc, max_step / 4)
+                # first arc step: the constraint's change along a max_step / 4 tangent step
+                # (a resumed run keeps its tau; riks takes its direction from the tangent)
+                tau0 = arc.initial_tau(max_step / 4)
+                if st.tau <= 0:
+                    st.tau = tau0
                 tau_min = st.tau * 1e-4
             s = problem.config.solver
             result = _checked(problem, arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton,

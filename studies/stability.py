@@ -8,6 +8,8 @@ Cases:
   L = 10 mm, mu = 0.005 MPa, frictionless cohesive base sigma = 1e-3 MPa, K = 1 N/mm^3,
   w = 1e-4 N/mm): pull-off sigma pi a^2 = 3.1416e-3 N, and past the peak the grip has to move
   back (snap-back), which displacement control cannot follow.
+- ``column-smooth``: the same column with the exponential (Xu-Needleman) law of the same w and
+  sigma: the same pull-off and snap-back, without the bilinear law's (rounded) kink at the peak.
 - ``nominal``: configuration 5 with czm3 (wedge cell at 6 elements along the radius; ``--fast``:
   the axisymmetric cell at 10).
 
@@ -19,6 +21,8 @@ Methods (config overrides, nothing tuned per case):
   pseudo-time relaxation and flagged (``solver.method = "displacement"``);
 - ``arclength``: the default (displacement steps until softening, then path-following with
   the opening constraint; jumps only where its steps collapse);
+- ``riks``: the same with the Riks/Crisfield normal-plane constraint on the displacement DOFs
+  (``solver.arc_constraint = "riks"``);
 - ``dynamic``: implicit Newmark (gamma = 0.6) at the paper's 0.01 mm/s with the substrate's
   density;
 - ``viscous``: damped+jumps with a Gao-Bower interface viscosity eta = 0.01 sigma / v (the
@@ -55,6 +59,7 @@ METHODS = {
     "damped": ["solver.method=displacement", "solver.on_unstable=stop"],
     "damped+jumps": ["solver.method=displacement"],
     "arclength": ["solver.method=arclength"],
+    "riks": ["solver.method=arclength", "solver.arc_constraint=riks"],
     "dynamic": ["solver.method=dynamic"],
     "viscous": ["solver.method=displacement"],  # + cohesive.viscosity per case
 }
@@ -68,7 +73,8 @@ COLUMN_CONFIG = ["geometry.model=probe", "material.shear_modulus=0.005", "cohesi
 def cases(fast: bool) -> dict[str, list[str]]:
     nominal = ["geometry.cell=axisym", "mesh.elements_per_radius=10"] if fast else \
         ["mesh.elements_per_radius=6"]
-    return {"column": COLUMN_CONFIG, "nominal": nominal}
+    return {"column": COLUMN_CONFIG, "column-smooth": COLUMN_CONFIG + ["cohesive.law=exponential"],
+            "nominal": nominal}
 
 
 def run(case: str, base: list[str], method: str) -> dict:
@@ -80,7 +86,7 @@ def run(case: str, base: list[str], method: str) -> dict:
     config = load_config(None, overrides)
     t0 = time.perf_counter()
     with task_manager(config.solver.threads):
-        model = column_model(**COLUMN) if case == "column" else build_mesh(config)
+        model = column_model(**COLUMN) if case.startswith("column") else build_mesh(config)
         problem = AdhesionProblem(config, model)
         result = run_protocol(problem)
     wall = time.perf_counter() - t0
@@ -125,7 +131,7 @@ def figure(rows: list[dict], path: pathlib.Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    styles = {"arclength": ("k", "-", 2.0), "damped+jumps": ("tab:red", "--", 1.2),
+    styles = {"arclength": ("k", "-", 2.0), "riks": ("tab:gray", "--", 1.5), "damped+jumps": ("tab:red", "--", 1.2),
               "dynamic": ("tab:blue", ":", 1.5), "viscous": ("tab:green", "-.", 1.2),
               "damped": ("tab:orange", "-", 1.0), "plain": ("tab:purple", "-", 0.8)}
     for r in rows:

@@ -4,7 +4,7 @@ The column (radius a = 1 mm, length L = 10 mm, axisymmetric, mu = 0.005 MPa) res
 flat with a frictionless cohesive interface (shear_ratio = 0; sigma = 1e-3 MPa, K = 1 N/mm^3,
 w = 1e-4 N/mm: delta0 = 1e-3 mm, deltaf = 0.2 mm). Its grip end is held. Under uniform
 traction P (nominal) the column stretches homogeneously, P = mu (lambda - lambda^-2), and on
-the softening branch delta = deltaf - (deltaf - delta0) P / sigma, so the grip moves by
+the softening branch delta = deltaf - (deltaf - delta0) P / sigma (bilinear), so the grip moves by
 
     d(P) = delta(P) + L (lambda(P) - 1),
 
@@ -30,8 +30,8 @@ SIGMA, K, W = 1e-3, 1.0, 1e-4
 DELTA0, DELTAF = SIGMA / K, 2 * W / SIGMA
 
 
-def _pull(method: str):
-    config = load_config(None, [
+def _pull(method: str, constraint: str = "opening", law: str = "bilinear"):
+    config = load_config(None, [f"solver.arc_constraint={constraint}", f"cohesive.law={law}",
         "geometry.model=probe", f"material.shear_modulus={MU}", "cohesive.preset=none",
         f"cohesive.work={W}", f"cohesive.strength={SIGMA}", f"cohesive.stiffness={K}",
         "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02",
@@ -41,17 +41,34 @@ def _pull(method: str):
         return run_protocol(problem)
 
 
-@pytest.fixture(scope="module")
-def arc():
-    return _pull("arclength")
+@pytest.fixture(scope="module", params=[("opening", "bilinear"), ("riks", "exponential")],
+                ids=["opening-bilinear", "riks-exponential"])
+def arc(request):
+    """Both path constraints: the opening integral, and Riks's normal plane with the smooth
+    exponential law (same w and sigma, so the same pull-off sigma pi a^2 and w pi a^2
+    dissipated; its softening branch also turns back: the steepest slope sigma / (e delta_c)
+    = 0.010 MPa/mm exceeds the column's 3 mu / L = 0.0015). Riks with the bilinear law stalls
+    at the peak, where the path in DOF space turns by more than 90 degrees at the rounded
+    kink, and falls back to a flagged jump (studies/stability.py)."""
+    return _pull("arclength", *request.param), request.param[1]
 
 
-def _homogeneous_d(P: float) -> float:
+def _softening_opening(P: float, law: str) -> float:
+    """Opening on the softening branch where the traction is P (MPa)."""
+    if law == "bilinear":
+        return DELTAF - (DELTAF - DELTA0) * P / SIGMA
+    delta_c = W / (math.e * SIGMA)  # Xu-Needleman: T = e sigma (delta / delta_c) exp(-delta / delta_c)
+    return brentq(lambda x: math.e * SIGMA * x / delta_c * math.exp(-x / delta_c) - P,
+                  delta_c, 50 * delta_c)
+
+
+def _homogeneous_d(P: float, law: str = "bilinear") -> float:
     lam = brentq(lambda x: MU * (x - x**-2) - P, 1.0, 10.0)
-    return DELTAF - (DELTAF - DELTA0) * P / SIGMA + L * (lam - 1)
+    return _softening_opening(P, law) + L * (lam - 1)
 
 
 def test_arclength_follows_snap_back(arc):
+    arc, law = arc
     h = arc.history
     assert arc.completed, arc.reason
     assert not any(r.jump for r in h)
@@ -67,13 +84,13 @@ def test_arclength_follows_snap_back(arc):
     for r in after[1:]:
         P = r.force / area
         if 0.2 < P / SIGMA < 0.9:
-            assert r.displacement == pytest.approx(_homogeneous_d(P), abs=0.05 * h[k_peak].displacement)
+            assert r.displacement == pytest.approx(_homogeneous_d(P, law), abs=0.05 * h[k_peak].displacement)
 
 
 def test_energy_balance_through_snap_back(arc):
     """W_ext = elastic + interface + dissipated along the traced path, to 1% of the total
     work; at separation all of it has been dissipated, w pi a^2."""
-    h = arc.history
+    h = arc[0].history
     total = max(r.external_work for r in h)
     for r in h:
         stored = r.elastic_energy + r.interface_energy + r.dissipated_energy

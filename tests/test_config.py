@@ -376,7 +376,7 @@ INVALID = [
     ({"solver": {"newmark_gamma": 1.5}}, "solver.newmark_gamma", "[0.5, 1]"),
     ({"solver": {"tangent_reuse": 1.0}}, "solver.tangent_reuse", "[0, 1)"),
     ({"loading": {"speed": 0}}, "loading.speed", "> 0 mm/s"),
-    ({"solver": {"arc_constraint": "dissipation"}}, "solver.arc_constraint", "allowed: opening"),
+    ({"solver": {"arc_constraint": "dissipation"}}, "solver.arc_constraint", "allowed: opening, riks"),
     ({"solver": {"inverse": "mumps"}}, "solver.inverse", "allowed: auto, sparsecholesky, pardiso"),
     # sizes and ranges
     ({"geometry": {"pillar_radius": 0}}, "geometry.pillar_radius", "> 0 mm"),

@@ -61,28 +61,33 @@ def test_pictures_fast():
 
 
 def test_stability_fast():
-    """Six methods on the snap-back column and the nominal axisymmetric cell (about 40 s).
-    Displacement control without jumps stops at the column's peak (d ~ 0.70 mm, where the
+    """Seven methods on the snap-back column (bilinear and exponential law) and the nominal
+    axisymmetric cell (about 55 s). Displacement control without jumps stops at the column's
+    peak (d ~ 0.70 mm with the bilinear law, 0.74 mm with the exponential, where the
     homogeneous solution turns back) and says why; arc-length traces the snap-back with the
-    energy accounted to 1% and no jump; every run ends with a reason; the finished runs agree on
-    the pull-off (column: sigma pi a^2 within 2%; nominal: within 1.5% of arc-length, the viscous
-    traction adding about 1%)."""
+    energy accounted to 1% and no jump, and so does Riks with the smooth law; every run ends
+    with a reason; the finished quasi-static runs agree on the pull-off (column: sigma pi a^2
+    within 2%; nominal: within 1.5% of arc-length, the viscous traction adding about 1%).
+    Dynamic runs overshoot the smooth column's strength (inertia: +8% measured), not asserted."""
     import math
 
     rows = _load("stability").main(["--fast"])
     by = {(r["case"], r["method"]): r for r in rows}
-    assert len(rows) == 12 and all(r["reason"] for r in rows)
+    assert len(rows) == 21 and all(r["reason"] for r in rows)
     strength = 1e-3 * math.pi * 1.0**2
-    for method in ("plain", "damped"):
-        r = by["column", method]
-        assert not r["finished"] and "collapsed" in r["reason"]
-        assert r["end_displacement"] == pytest.approx(0.70, abs=0.02)
-    arc = by["column", "arclength"]
-    assert arc["finished"] and arc["jumps"] == 0 and abs(arc["released"]) < 0.01
-    assert by["column", "damped+jumps"]["jumps"] >= 1 and by["column", "damped+jumps"]["released"] > 0.2
-    for method in ("damped+jumps", "arclength", "dynamic", "viscous"):
-        assert by["column", method]["finished"], method
-        assert by["column", method]["pull_off_force"] == pytest.approx(strength, rel=0.02)
+    for case, d_peak in (("column", 0.70), ("column-smooth", 0.74)):
+        for method in ("plain", "damped"):
+            r = by[case, method]
+            assert not r["finished"] and "collapsed" in r["reason"]
+            assert r["end_displacement"] == pytest.approx(d_peak, abs=0.02)
+        assert by[case, "damped+jumps"]["jumps"] >= 1 and by[case, "damped+jumps"]["released"] > 0.2
+    for case, method in (("column", "arclength"), ("column-smooth", "arclength"), ("column-smooth", "riks")):
+        r = by[case, method]
+        assert r["finished"] and r["jumps"] == 0 and abs(r["released"]) < 0.01, (case, method)
+    for case, method in [("column", m) for m in ("damped+jumps", "arclength", "riks", "dynamic", "viscous")] + \
+            [("column-smooth", m) for m in ("damped+jumps", "arclength", "riks", "viscous")]:
+        assert by[case, method]["finished"], (case, method)
+        assert by[case, method]["pull_off_force"] == pytest.approx(strength, rel=0.02), (case, method)
     ref = by["nominal", "arclength"]["pull_off_force"]
     for (case, method), r in by.items():
         if case == "nominal" and r["finished"]:
