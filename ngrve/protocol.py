@@ -318,8 +318,10 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         jumped = False
         if st.force > st.peak_f:
             st.peak_f, st.peak_d = st.force, st.d
-        if (arclength and st.phase == "retract" and st.force > 0
-                and (state.damaged_area > st.damaged_area or st.force < previous_force)):
+        # softening: damage grows (also under a compressive force: a JKR-like contact peels at
+        # its edge before the force turns tensile), or a tensile force falls
+        if (arclength and st.phase == "retract"
+                and (state.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
             log.info("softening at d = %.6g mm: path-following from here", st.d)
             st.mode = "arclength"
         st.damaged_area = state.damaged_area

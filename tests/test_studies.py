@@ -122,3 +122,54 @@ def test_parametric_fast():
             assert S[0] > S[1] > S[2]
     for key in ("fig8", "fig9", "fig10_1", "fig10_5", "fig10_7"):
         assert pathlib.Path(report["files"][key]).stat().st_size > 5000
+
+
+def test_smooth_verification_fast():
+    """Sphere on flat (1 mm probe pressed 0.2 mm, axisymmetric), czm1 and czm2 at 1 and 2
+    elements in the cohesive-zone length (about 35 s). The paper's criteria: within 5% between
+    meshes of one law and within 10% between the laws (measured 1.6%, 1.6%, 2.7%). Each pull-off
+    lies between JKR (3/2) pi w R (less 3%, the mesh) and DMT 2 pi w R, and within 5% of the
+    Maugis-Dugdale value at the law's Maugis parameter (3.0 and 1.5 here; measured -3.0% and
+    -1.1% at 2 elements: contact activation bonds only what touched, Maugis's attraction acts
+    outside the contact too)."""
+    import math
+
+    report = _load("smooth_verification").main(["--fast"])
+    assert all(r["finished"] for r in report["rows"]), [r["reason"] for r in report["rows"]]
+    f = report["findings"]
+    assert f["czm1 last two meshes"] < 0.05 and f["czm2 last two meshes"] < 0.05
+    assert f["czm1 vs czm2"] < 0.10
+    for r in report["rows"]:
+        c = r["config"].cohesive
+        R = r["config"].geometry.probe_radius
+        jkr, dmt = 1.5 * math.pi * c.work * R, 2 * math.pi * c.work * R
+        assert 0.97 * jkr < r["pull_off_force"] < dmt, r["preset"]
+    smooth = _load("smooth_verification")
+    for r in report["rows"]:
+        if r["n"] == 2:
+            md = smooth.references(r["config"])["Maugis-Dugdale"]
+            assert r["pull_off_force"] == pytest.approx(md, rel=0.05), r["preset"]
+
+
+def test_validation_fast(tmp_path):
+    """The paper's validation arithmetic: with an experiment of 50 half-pillar forces (what its
+    errors of about 400%, 60% and 19% imply), the scaled RVE forces give +404%, +60% and -20%,
+    the experiment between the perimeter bounds; a user's CSV replaces the placeholder; a CSV
+    without the micro-pillared row is refused by name."""
+    validation = _load("validation")
+    report = validation.main(["--fast"])
+    F_half = report["pull_off_per_pillar"] / 2
+    assert 0.15e-3 < report["pull_off_per_pillar"] < 0.25e-3
+    mine = tmp_path / "mine.csv"
+    mine.write_text(f"case,pull_off_force_N,source\nmicro-pillared,{50 * F_half!r},test\n"
+                    f"smooth,{report['smooth'][0]['force']!r},test\n")
+    again = validation.compare(report["pull_off_per_pillar"],
+                               {r["preset"]: (r["force"], r["from"]) for r in report["smooth"]},
+                               validation.read_experiments(mine))
+    errors = [r["error"] for r in again["rows"]]
+    assert errors[2:] == pytest.approx([252 / 50 - 1, 80 / 50 - 1, 40 / 50 - 1], rel=0.02)
+    assert again["bounds"] and again["smooth"][0]["error"] == pytest.approx(0, abs=1e-12)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("case,pull_off_force_N,source\nsmooth,1e-3,x\n")
+    with pytest.raises(SystemExit, match="micro-pillared"):
+        validation.read_experiments(bad)
