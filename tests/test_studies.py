@@ -173,3 +173,17 @@ def test_validation_fast(tmp_path):
     bad.write_text("case,pull_off_force_N,source\nsmooth,1e-3,x\n")
     with pytest.raises(SystemExit, match="micro-pillared"):
         validation.read_experiments(bad)
+
+
+def test_rve_verification_fast():
+    """The paper's Fig. 5 findings on the axisymmetric nominal cell at 4 and 8 el/r (about 15 s):
+    czm1 and czm2 (cohesive zones 0.49 a and 2.0 a) disagree by far more than the paper's 10%
+    (measured 54.5% and 57.0%), czm3 and czm4 (0.13 a and 0.21 a) come together as the mesh
+    resolves czm3's zone (18.9% at 4 el/r, 10.2% at 8; 8.3% on the wedge at 10), and the
+    disagreement of czm1/czm2 stays over three times that of czm3/czm4."""
+    report = _load("rve_verification").main(["--fast"])
+    assert not report["failed"], [(r["cohesive.preset"], r["reason"]) for r in report["failed"]]
+    f4, f8 = report["findings"][("axisym", 4)], report["findings"][("axisym", 8)]
+    assert f4["czm1 vs czm2"] > 0.3 and f8["czm1 vs czm2"] > 0.3
+    assert f8["czm3 vs czm4"] < f4["czm3 vs czm4"] and f8["czm3 vs czm4"] < 0.12
+    assert f8["czm1 vs czm2"] > 3 * f8["czm3 vs czm4"]
