@@ -187,3 +187,20 @@ def test_rve_verification_fast():
     assert f4["czm1 vs czm2"] > 0.3 and f8["czm1 vs czm2"] > 0.3
     assert f8["czm3 vs czm4"] < f4["czm3 vs czm4"] and f8["czm3 vs czm4"] < 0.12
     assert f8["czm1 vs czm2"] > 3 * f8["czm3 vs czm4"]
+
+
+def test_speed_accuracy_fast():
+    """Axisymmetric P2 at 5, 10, 20 el/r and the wedge at 4 (about 25 s): the errors against the
+    Richardson reference fall with the mesh (measured 6.2%, 1.5%, 0.4%, p = 2.0 from these
+    three), the reference lies beyond the finest run on the side the sequence moves to, and
+    every run is charted with its DOFs (the wall times are figures, not asserted)."""
+    report = _load("speed_accuracy").main(["--fast"])
+    ax = sorted((r for r in report["rows"] if r["cell"] == "axisym"), key=lambda r: r["n"])
+    assert all(r["finished"] for r in report["rows"])
+    errors = [r["error"] for r in ax]
+    assert errors[0] > errors[1] > errors[2] > 0
+    ref, p, _ = report["references"]["axisym P2"]
+    assert p is not None and p > 0
+    F = [r["pull_off_force"] for r in ax]
+    assert (F[2] - ref) * (F[1] - F[2]) > 0  # the reference continues the sequence's trend
+    assert (pathlib.Path(STUDIES) / "out" / "speed_accuracy.png").stat().st_size > 5000

@@ -1,0 +1,145 @@
+"""Speed against accuracy for the nominal pull-off: which model to pick for a given error.
+
+    python studies/speed_accuracy.py [--fast]
+
+Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
+wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 5, 10, 20
+elements along the pillar radius and at the paper's 6 and 8, the triangle (1/2 pillar, the
+paper's RVE) and periodic (one pillar) cells at 6 (same force per pillar, more DOFs: what the
+exact symmetry cell saves), and the axisymmetric cell of equal area (an approximation) at
+5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements.
+
+References by Richardson extrapolation from each family's three finest levels of ratio 2,
+F_ref = F_3 + (F_3 - F_2) / (2^p - 1), p = log2((F_1 - F_2) / (F_2 - F_3)) (when the
+differences shrink monotonically; otherwise the finest run is the reference and the table
+says so): the hexagonal cells share the wedge's (they agree to 1e-6), the axisymmetric cell has
+its own, and its distance from the hexagonal reference is the error of the axisymmetric
+approximation. Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and
+speed_accuracy.png (error against wall time; wall time against DOFs).
+``--fast`` (CI): axisymmetric P2 at 5, 10, 20 and the wedge at 4.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import time
+
+from ngrve.config import load_config
+from ngrve.simulate import simulate
+
+OUT = pathlib.Path(__file__).parent / "out"
+FULL = ([("wedge", 2, n) for n in (5, 6, 8, 10, 20)] + [("triangle", 2, 6), ("periodic", 2, 6)]
+        + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
+FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
+
+
+def run(cell: str, order: int, n: int) -> dict:
+    folder = OUT / "speed_accuracy"
+    folder.mkdir(parents=True, exist_ok=True)
+    config = load_config(None, [f"geometry.cell={cell}", f"mesh.order={order}",
+                                f"mesh.elements_per_radius={n}", "output.snapshot_every=0",
+                                f"output.file={folder / f'{cell}-p{order}-{n}.h5'}"])
+    t0 = time.perf_counter()
+    sim = simulate(config)
+    r = sim.result
+    return {"cell": cell, "order": order, "n": n, "dofs": sim.dofs, "pull_off_force": r.pull_off_force,
+            "finished": r.completed, "reason": r.reason, "steps": r.steps, "newton": r.newton_iterations,
+            "factorizations": r.factorizations, "wall": time.perf_counter() - t0}
+
+
+def richardson(levels: list[tuple[int, float]]) -> tuple[float, float | None, str]:
+    """(reference, observed order or None, how) from (n, F) levels; uses the three finest with
+    n doubling."""
+    levels = sorted(levels)
+    for k in range(len(levels) - 1, 1, -1):
+        (n1, F1), (n2, F2), (n3, F3) = levels[k - 2], levels[k - 1], levels[k]
+        if n2 == 2 * n1 and n3 == 2 * n2:
+            d12, d23 = F1 - F2, F2 - F3
+            if d12 * d23 > 0 and abs(d23) < abs(d12):
+                p = math.log2(d12 / d23)
+                return F3 + (F3 - F2) / (2**p - 1), p, f"Richardson from {n1}/{n2}/{n3} el/r, p = {p:.2f}"
+            return F3, None, f"finest ({n3} el/r; {n1}/{n2}/{n3} do not converge monotonically)"
+    n, F = levels[-1]
+    return F, None, f"finest ({n} el/r)"
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fast", action="store_true", help="axisym P2 at 5/10/20 and the wedge at 4 (CI)")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    rows = [run(*case) for case in (FAST if args.fast else FULL)]
+    wall = time.perf_counter() - t0
+    ok = [r for r in rows if r["finished"]]
+    refs = {}
+    hexagonal = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "wedge" and r["order"] == 2]
+    refs["hexagonal"] = richardson(hexagonal) if hexagonal else (math.nan, None, "none")
+    for order in (2, 3):
+        levels = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "axisym" and r["order"] == order]
+        if levels:
+            refs[f"axisym P{order}"] = richardson(levels)
+    ax_ref = refs.get("axisym P3", refs.get("axisym P2"))[0]
+    for r in rows:
+        ref = ax_ref if r["cell"] == "axisym" else refs["hexagonal"][0]
+        r["error"] = abs(r["pull_off_force"] / ref - 1) if r["finished"] else math.nan
+        r["error_vs_hexagonal"] = abs(r["pull_off_force"] / refs["hexagonal"][0] - 1)
+    lines = ["| cell | order | el/r | DOFs | pull-off (mN) | error vs its reference | vs hexagonal reference "
+             "| steps | Newton | factorisations | wall s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['cell']} | P{r['order']} | {r['n']} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
+                     f"{100 * r['error']:.2f}% | {100 * r['error_vs_hexagonal']:.2f}% | {r['steps']} | "
+                     f"{r['newton']} | {r['factorizations']} | {r['wall']:.1f} |")
+    lines += [""] + [f"- reference {k}: {1e3 * v[0]:.5f} mN ({v[2]})" for k, v in refs.items()]
+    if len(ok) > 2:
+        import numpy as np
+
+        x = np.log([r["dofs"] for r in ok])
+        y = np.log([r["wall"] for r in ok])
+        slope = float(np.polyfit(x, y, 1)[0])
+        lines.append(f"- wall time grows as DOFs^{slope:.2f} over these runs (all cells)")
+    else:
+        slope = math.nan
+    text = "\n".join(lines)
+    print(text)
+    OUT.mkdir(exist_ok=True)
+    figure(rows)
+    (OUT / "speed_accuracy.md").write_text(
+        "# Speed against accuracy (nominal pull-off, czm3)\n\n"
+        f"{len(rows)} runs in {wall:.0f} s, one at a time.\n\n{text}\n\n![chart](speed_accuracy.png)\n")
+    return {"rows": rows, "references": refs, "cost_exponent": slope, "wall": wall}
+
+
+def figure(rows) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    groups = sorted({(r["cell"], r["order"]) for r in rows})
+    for cell, order in groups:
+        sel = sorted((r for r in rows if (r["cell"], r["order"]) == (cell, order) and r["finished"]),
+                     key=lambda r: r["n"])
+        if not sel:
+            continue
+        label = f"{cell} P{order}"
+        a1.plot([r["wall"] for r in sel], [max(100 * r["error"], 1e-4) for r in sel], "o-", label=label)
+        for r in sel:
+            a1.annotate(str(r["n"]), (r["wall"], max(100 * r["error"], 1e-4)), fontsize=7)
+        a2.plot([r["dofs"] for r in sel], [r["wall"] for r in sel], "o-", label=label)
+    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_xlabel("wall time (s)"); a1.set_ylabel("error of the pull-off vs reference (%)")
+    a1.set_title("accuracy against cost (labels: el/r)")
+    a2.set_xscale("log"); a2.set_yscale("log")
+    a2.set_xlabel("DOFs"); a2.set_ylabel("wall time (s)"); a2.set_title("cost of one run")
+    for a in (a1, a2):
+        a.grid(alpha=0.3, which="both"); a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(OUT / "speed_accuracy.png", dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
