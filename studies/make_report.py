@@ -2,10 +2,12 @@
 
     python studies/make_report.py [--fast] [--collect]
 
-Runs the studies in turn (smooth_verification, parametric with czm3/czm4 under both spacing
-readings, stability, benchmark_run; ``--fast``: their fast modes), then writes
-studies/REPORT.md: what the paper states next to what each study measured, with the tables
-and figures the studies wrote under studies/out/. ``--collect`` only re-assembles the report
+Runs the studies in turn (smooth_verification, rve_verification, validation, parametric with
+czm3/czm4 under both spacing readings, thickness, speed_accuracy, stability, benchmark_run;
+``--fast``: their fast modes; ``--only a,b``: those studies, the others' outputs collected as
+they are), then writes studies/REPORT.md: what the paper states next to what each study
+measured, with the tables the studies wrote under studies/out/ and their figures copied to
+studies/report/. ``--collect`` only re-assembles the report
 from the outputs already there. Prints the wall time of each study.
 """
 
@@ -24,6 +26,13 @@ STUDIES = [
     ("smooth_verification", [], "Smooth sphere-on-flat verification (paper Sec. 3.1.1, Figs. 4 and 6)",
      "The paper: pull-off within 1% between 3 and 5 elements in the cohesive zone, czm1 and czm2 "
      "within 4.1% at 3 elements (3D quarter model in Abaqus; the probe radius is not stated)."),
+    ("rve_verification", [], "Cohesive laws on the nominal RVE (paper Sec. 3.1.2, Fig. 5)",
+     "The paper: czm1 and czm2 give inconsistent pull-off per pillar (their cohesive zones exceed the "
+     "pillar radius); czm3 and czm4 agree within 10% (7.6%)."),
+    ("validation", [], "Validation arithmetic (paper Sec. 3.2, Fig. 7)",
+     "The paper: RVE force scaled by 252 / 80 / 40 gives about 400% / 60% / 19% error against its "
+     "experiment, which lies between the two perimeter bounds; the smooth model 27% (czm1) and 22% "
+     "(czm2). The measured values are not printed in the paper: ngrve ships placeholders."),
     ("parametric", ["--presets", "czm3,czm4", "--readings", "gap,pitch"],
      "Parametric study (paper Sec. 3.3, Table 2, Figs. 8-10)",
      "The paper: the spacing matters only when the pillars are close (s = 0.128 mm: lower pull-off "
@@ -31,15 +40,14 @@ STUDIES = [
      "pull-off and apparent stress rise); the apparent stress falls with spacing otherwise; pull-off "
      "per pillar below 0.20 mN except configuration 7 (Fig. 8b). It states neither the spacing "
      "reading nor the substrate thickness: both readings are run here (the pitch reading cannot "
-     "place s = 0.128 mm), and the thickness is 0.6 mm (its influence on the nominal pull-off was "
-     "measured below 0.15% between 0.4 and 1.0 mm)."),
+     "place s = 0.128 mm), and the thickness study below shows its influence."),
+    ("thickness", [], "Substrate thickness (not stated in the paper)", ""),
+    ("speed_accuracy", [], "Speed against accuracy", ""),
     ("stability", [], "Where the solution methods fail",
      "The paper used dynamic implicit steps 'because of convergence difficulties during separation' "
      "and dropped runs that did not converge before the pull-off."),
     ("benchmark_run", [], "Where the wall time of one run goes", ""),
 ]
-
-
 def _load(name):
     spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
@@ -51,10 +59,19 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fast", action="store_true")
     parser.add_argument("--collect", action="store_true", help="only assemble the report")
+    parser.add_argument("--only", default="", help="comma-separated studies to run")
+    parser.add_argument("--output", type=pathlib.Path, default=HERE / "REPORT.md",
+                        help="report file; its figures go to report/ beside it")
     args = parser.parse_args(argv)
+    only = {x for x in args.only.split(",") if x}
+    unknown = only - {name for name, *_ in STUDIES}
+    if unknown:
+        raise SystemExit(f"--only: unknown studies {sorted(unknown)} (allowed: {', '.join(n for n, *_ in STUDIES)})")
     times = {}
     if not args.collect:
         for name, extra, _, _ in STUDIES:
+            if only and name not in only:
+                continue
             t0 = time.perf_counter()
             _load(name).main((["--fast"] if args.fast else extra) if name != "benchmark_run" or args.fast
                              else [])
@@ -63,15 +80,23 @@ def main(argv=None) -> dict:
              f"{' --fast' if args.fast else ''}`"
              + (f"; total {sum(times.values()) / 60:.1f} min "
                 f"({', '.join(f'{k} {v:.0f} s' for k, v in times.items())})" if times else "")
-             + ". Figures are under studies/out/.\n"]
+             + ". Each section says whether its study ran in fast mode; figures are copied to report/.\n"]
+    import re
+    import shutil
+
+    figures_dir = args.output.parent / "report"
+    figures_dir.mkdir(parents=True, exist_ok=True)
     for name, _, title, paper in STUDIES:
         md = OUT / f"{name}.md"
         body = md.read_text().split("\n", 1)[1] if md.exists() else "(not run)\n"
-        body = body.replace("](", "](out/")
+        for png in re.findall(r"\]\(([^)]+\.png)\)", body):
+            if (OUT / png).exists():
+                shutil.copy(OUT / png, figures_dir / pathlib.Path(png).name)
+        body = re.sub(r"\]\(([^)]+\.png)\)", lambda m: f"](report/{pathlib.Path(m.group(1)).name})", body)
         parts.append(f"## {title}\n\n" + (f"**Paper.** {paper}\n\n" if paper else "") + f"**ngrve.**{body}")
     report = "\n".join(parts)
-    (HERE / "REPORT.md").write_text(report)
-    return {"times": times, "report": str(HERE / "REPORT.md")}
+    args.output.write_text(report)
+    return {"times": times, "report": str(args.output), "figures": sorted(p.name for p in figures_dir.glob("*.png"))}
 
 
 if __name__ == "__main__":

@@ -1,20 +1,21 @@
 """Smooth sphere-on-flat verification (paper Sec. 3.1.1, Figs. 4 and 6).
 
-    python studies/smooth_verification.py [--fast]
+    python studies/smooth_verification.py [--fast | --large]
 
-A compliant spherical cap (radius R = geometry.probe_radius = 5 mm, an input: the paper does not
-give its probe) is pressed 1 mm onto the rigid flat and pulled off, with czm1 and czm2 at 1, 3
+A compliant spherical cap (radius R = geometry.probe_radius = 1 mm, an input: the paper does not
+give its probe) is pressed 0.2 mm onto the rigid flat and pulled off, with czm1 and czm2 at 1, 3
 and 5 elements in the cohesive-zone length l = E* w / sigma^2 (0.034 and 0.142 mm; SPEC "Mesh
-measure"), axisymmetric (exact for this geometry). The contact (radius about 2.4 mm) peels
-element by element, each a small snap-back that the arc length traces: czm1 at 1 element in l
-took 952 steps, 194 s here. The paper's criteria: pull-off within 5%
+measure"), axisymmetric (exact for this geometry). ``--large``: the paper's 1 mm indentation on
+a 5 mm probe (contact radius about 2.4 mm): the contact peels element by element, each a small
+snap-back that the arc length traces, so a mesh level costs about 10-25 times the 1 mm probe's
+(czm1 at 1 element in l: 952 steps, 194 s here). The paper's criteria: pull-off within 5%
 between meshes of one law (it found 1% between 3 and 5 elements) and within 10% between the
 laws (4.1% at 3 elements). References: JKR (3/2) pi w R, DMT 2 pi w R and the Maugis-Dugdale
 pull-off at each law's Maugis parameter (ngrve.reference; note a0/R = 0.35 here, beyond the
 small-contact assumption of all three). The 3D quarter model runs once (czm2, 1 element in
 the cohesive zone) to show it agrees with the axisymmetric one at the same mesh measure.
 Writes studies/out/smooth_verification.md, smooth_fig4.png, smooth_fig6.png and the runs under
-studies/out/smooth/. ``--fast`` (CI): a 1 mm probe pressed 0.2 mm, 1 and 2 elements in the
+studies/out/smooth/ (smooth-large/, smooth-fast/). ``--fast`` (CI): 1 and 2 elements in the
 cohesive zone, no 3D run.
 """
 
@@ -30,18 +31,22 @@ from ngrve.config import load_config
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-PROBE = {False: ["geometry.probe_radius=5", "geometry.probe_height=5", "loading.indentation=1.0",
-                  "loading.max_step=0.02"],
-         True: ["geometry.probe_radius=1", "geometry.probe_height=1", "loading.indentation=0.2",
-                "loading.max_step=0.01"]}
+PROBE = {"large": ["geometry.probe_radius=5", "geometry.probe_height=5", "loading.indentation=1.0",
+                   "loading.max_step=0.02"],
+         "small": ["geometry.probe_radius=1", "geometry.probe_height=1", "loading.indentation=0.2",
+                   "loading.max_step=0.01"]}
 MESHES = {False: (1, 3, 5), True: (1, 2)}  # elements in the cohesive-zone length
 
 
-def run(preset: str, n: float, symmetry: str = "axisym", fast: bool = False) -> dict:
-    folder = OUT / ("smooth-fast" if fast else "smooth")
+def folder_of(fast: bool, large: bool = False) -> pathlib.Path:
+    return OUT / ("smooth-fast" if fast else "smooth-large" if large else "smooth")
+
+
+def run(preset: str, n: float, symmetry: str = "axisym", fast: bool = False, large: bool = False) -> dict:
+    folder = folder_of(fast, large)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{symmetry}-{preset}-{n:g}.h5"
-    base = ["geometry.model=probe", "loading.preload=0"] + PROBE[fast]
+    base = ["geometry.model=probe", "loading.preload=0"] + PROBE["large" if large else "small"]
     config = load_config(None, base + [f"cohesive.preset={preset}", f"geometry.probe_symmetry={symmetry}",
                                        f"mesh.elements_in_cohesive_zone={n}", f"output.file={path}"])
     t0 = time.perf_counter()
@@ -66,13 +71,14 @@ def references(config) -> dict[str, float]:
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fast", action="store_true", help="1 mm probe, 1 and 2 elements in l, no 3D")
+    parser.add_argument("--fast", action="store_true", help="1 and 2 elements in l, no 3D (CI)")
+    parser.add_argument("--large", action="store_true", help="5 mm probe pressed 1 mm (slow)")
     args = parser.parse_args(argv)
     meshes = MESHES[args.fast]
     t0 = time.perf_counter()
-    rows = [run(p, n, fast=args.fast) for p in ("czm1", "czm2") for n in meshes]
+    rows = [run(p, n, fast=args.fast, large=args.large) for p in ("czm1", "czm2") for n in meshes]
     if not args.fast:
-        rows.append(run("czm2", 1, "quarter"))
+        rows.append(run("czm2", 1, "quarter", large=args.large))
     wall = time.perf_counter() - t0
     by = {(r["preset"], r["n"], r["symmetry"]): r for r in rows}
     lines = ["| model | preset | elements in l | DOFs | steps | pull-off (mN) | vs finest of the law "
@@ -102,7 +108,7 @@ def main(argv=None) -> dict:
     figures(rows, meshes)
     (OUT / "smooth_verification.md").write_text(
         "# Smooth sphere-on-flat verification (Figs. 4, 6)\n\n"
-        f"{'Fast mode: R = 1 mm, pressed 0.2 mm' if args.fast else 'R = 5 mm, pressed 1 mm'}, axisymmetric; "
+        f"{'Fast mode: ' if args.fast else ''}{'R = 5 mm, pressed 1 mm' if args.large else 'R = 1 mm, pressed 0.2 mm'}, axisymmetric; "
         f"{len(rows)} runs in {wall:.0f} s. The paper: 1% between "
         "3 and 5 elements, 4.1% between czm1 and czm2 at 3 elements (criteria 5% and 10%).\n\n"
         f"{text}\n\n{summary}\n\n![fig4](smooth_fig4.png)\n![fig6](smooth_fig6.png)\n")

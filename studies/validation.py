@@ -79,7 +79,7 @@ def smooth_forces(fast: bool) -> dict[str, tuple[float, str]]:
     smooth = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(smooth)
     out = {}
-    folder = OUT / ("smooth-fast" if fast else "smooth")
+    folder = smooth.folder_of(fast)
     finest = smooth.MESHES[fast][-1]
     for preset in ("czm1", "czm2"):
         path = folder / f"axisym-{preset}-{finest:g}.h5"
@@ -135,8 +135,7 @@ def main(argv=None) -> dict:
     lines += ["", "Experiment between the perimeter bounds (the paper's finding): "
               f"{'yes' if report['bounds'] else 'no'}."]
     if args.fast:
-        lines += ["", "Fast mode: the smooth runs use the 1 mm probe of the smooth study's fast mode, "
-                  "so their errors against a 5 mm probe's experiment mean nothing."]
+        lines += ["", "Fast mode: the smooth runs are at 2 elements in the cohesive zone (5 in full)."]
     text = "\n".join(lines)
     print(text)
     figure(rows, E, OUT / "validation_fig7.png")

@@ -204,3 +204,31 @@ def test_speed_accuracy_fast():
     F = [r["pull_off_force"] for r in ax]
     assert (F[2] - ref) * (F[1] - F[2]) > 0  # the reference continues the sequence's trend
     assert (pathlib.Path(STUDIES) / "out" / "speed_accuracy.png").stat().st_size > 5000
+
+
+def test_thickness_fast():
+    """Axisymmetric nominal cell, substrate 0.3, 0.6 and 1.2 mm (about 20 s): the thinner
+    substrate reaches the preload at a smaller grip displacement (stiffer), while the pull-off
+    per pillar moves by under 2% (a length of several pillar radii screens the far face)."""
+    rows = _load("thickness").main(["--fast"])["rows"]
+    assert all(r["finished"] for r in rows)
+    d = [r["preload_displacement"] for r in rows]  # negative: compression
+    assert abs(d[0]) < abs(d[1]) < abs(d[2])
+    assert all(abs(r["change"]) < 0.02 for r in rows)
+
+
+def test_make_report_collects(tmp_path):
+    """The report assembles every study's section from studies/out/ (as the fast tests above
+    left it) with the paper's statements, copies the figures it shows, and refuses an unknown
+    study by name."""
+    make_report = _load("make_report")
+    out = make_report.main(["--collect", "--output", str(tmp_path / "REPORT.md")])
+    text = (tmp_path / "REPORT.md").read_text()
+    for _, _, title, paper in make_report.STUDIES:
+        assert f"## {title}" in text
+        if paper:
+            assert paper[:40] in text
+    for name in out["figures"]:
+        assert f"](report/{name})" in text and (tmp_path / "report" / name).stat().st_size > 1000
+    with pytest.raises(SystemExit, match="unknown studies"):
+        make_report.main(["--only", "nonsense", "--output", str(tmp_path / "x.md")])
