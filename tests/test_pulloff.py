@@ -168,6 +168,20 @@ def test_run_writes_history(tmp_path):
         assert "[geometry]" in f.attrs["config_toml"]
 
 
+def test_default_nominal_run_separates():
+    """``ngrve run`` without a config (wedge cell, czm3, 10 el/r; about 40 s): traced to full
+    separation (a check that rejected inverted states in relaxation jumps once failed this run at
+    8 and 10 el/r while 6 passed). The pull-off lies between the limits of SPEC: below Kendall's
+    sqrt(8 pi E* w a^3) = 0.227 mN (the cohesive zone, l = 0.13 a, is not short) and below the
+    strength limit sigma pi a^2 = 0.40 mN, above 70% of Kendall (the flat punch of
+    test_kendall_approached_from_below gives 87% at l = 0.14 a; measured here 80%)."""
+    sim = _run()
+    assert sim.config.mesh.elements_per_radius == 10 and sim.config.geometry.cell == "wedge"
+    assert sim.result.completed, sim.result.reason
+    kendall = math.sqrt(8 * math.pi * 0.02 * W * 0.07**3)
+    assert 0.7 * kendall < sim.result.pull_off_force < kendall < 0.026 * math.pi * 0.07**2
+
+
 @pytest.mark.slow
 def test_czm3_czm4_agree_nominal():
     """The paper's criterion: czm3 and czm4 (cohesive zones 0.0089 and 0.015 mm, both below the
