@@ -4,10 +4,13 @@
 
 Configuration 5 with czm3 (gap reading) on the wedge cell at 6 elements along the radius, the
 substrate 0.3, 0.6 (ngrve's default), 1.0 and 2.0 mm thick; ``--fast`` (CI): the axisymmetric
-cell at 10 el/r, 0.3, 0.6 and 1.2 mm. The grip holds the far face, so a thinner substrate is
-stiffer in compression (the preload is reached at a smaller grip displacement), while the
-pull-off, set by the stress field near the rim (a length of order the pillar radius), hardly
-moves once the substrate is several radii thick. Writes studies/out/thickness.md.
+cell at 10 el/r, 0.3, 0.6 and 1.2 mm. The layer is incompressible and laterally confined by the
+cell's symmetry faces, so it cannot compress uniformly: the preload is taken by the local
+indentation around the pillar, and the grip displacement at the preload hardly depends on the
+thickness (measured: within 0.3%). The pull-off moves by up to 2.5% over 0.3-2 mm on the wedge at
+6 el/r, not monotonically: the size of the scatter between the paper's meshes (6/8/10 el/r:
+0.1850/0.1848/0.1813 mN), so within this resolution the thickness the paper left out does not
+matter. Writes studies/out/thickness.md.
 """
 
 from __future__ import annotations
