@@ -3,11 +3,12 @@
     python studies/speed_accuracy.py [--fast]
 
 Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
-wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 5, 10, 20
-elements along the pillar radius and at the paper's 6 and 8, the triangle (1/2 pillar, the
-paper's RVE) and periodic (one pillar) cells at 6 (same force per pillar, more DOFs: what the
-exact symmetry cell saves), and the axisymmetric cell of equal area (an approximation) at
-5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements.
+wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6, 8, 10
+elements along the pillar radius, the triangle (1/2 pillar, the paper's RVE) and periodic (one
+pillar) cells at 4 (same force per pillar, more DOFs: what the exact symmetry cell saves), and
+the axisymmetric cell of equal area (an approximation) at 5, 10, 20, 40 with P2/P1 and at 5,
+10, 20 with P3/P2 elements. (The wedge at 20 el/r, 7732 DOFs, passed its peak, 0.18451 mN,
+and then accepted no step for 12 minutes after step 153, d = 0.0488 mm: killed, not charted.)
 
 References by Richardson extrapolation from each family's three finest levels of ratio 2,
 F_ref = F_3 + (F_3 - F_2) / (2^p - 1), p = log2((F_1 - F_2) / (F_2 - F_3)) (when the
@@ -30,7 +31,7 @@ from ngrve.config import load_config
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-FULL = ([("wedge", 2, n) for n in (5, 6, 8, 10, 20)] + [("triangle", 2, 6), ("periodic", 2, 6)]
+FULL = ([("wedge", 2, n) for n in (4, 5, 6, 8, 10)] + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
 
