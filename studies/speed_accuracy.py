@@ -28,6 +28,7 @@ import pathlib
 import time
 
 from ngrve.config import load_config
+from ngrve.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
@@ -36,12 +37,21 @@ FULL = ([("wedge", 2, n) for n in (4, 5, 6, 8, 10)] + [("triangle", 2, 4), ("per
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
 
 
-def run(cell: str, order: int, n: int) -> dict:
+def run(cell: str, order: int, n: int, reuse: bool = False) -> dict:
     folder = OUT / "speed_accuracy"
     folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{cell}-p{order}-{n}.h5"
     config = load_config(None, [f"geometry.cell={cell}", f"mesh.order={order}",
                                 f"mesh.elements_per_radius={n}", "output.snapshot_every=0",
-                                f"output.file={folder / f'{cell}-p{order}-{n}.h5'}"])
+                                f"output.file={path}"])
+    if reuse and path.exists() and (h := open_history(path)).complete:
+        s = h.summary
+        reason = s.get("reason", "")
+        reason = reason.decode() if isinstance(reason, bytes) else str(reason)
+        return {"cell": cell, "order": order, "n": n, "dofs": int(s["dofs"]),
+                "pull_off_force": h.pull_off_force, "finished": reason == "separated", "reason": reason,
+                "steps": int(s["steps"]), "newton": int(s["newton_iterations"]),
+                "factorizations": int(s["factorizations"]), "wall": float(s["wall_time_total"])}
     t0 = time.perf_counter()
     sim = simulate(config)
     r = sim.result
@@ -69,9 +79,11 @@ def richardson(levels: list[tuple[int, float]]) -> tuple[float, float | None, st
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fast", action="store_true", help="axisym P2 at 5/10/20 and the wedge at 4 (CI)")
+    parser.add_argument("--reuse", action="store_true",
+                        help="take complete histories already in studies/out/speed_accuracy/ (their summaries)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    rows = [run(*case) for case in (FAST if args.fast else FULL)]
+    rows = [run(*case, reuse=args.reuse) for case in (FAST if args.fast else FULL)]
     wall = time.perf_counter() - t0
     ok = [r for r in rows if r["finished"]]
     refs = {}
@@ -81,7 +93,10 @@ def main(argv=None) -> dict:
         levels = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "axisym" and r["order"] == order]
         if levels:
             refs[f"axisym P{order}"] = richardson(levels)
-    ax_ref = refs.get("axisym P3", refs.get("axisym P2"))[0]
+    # the axisymmetric reference: a Richardson estimate (P3 preferred), else the finest P3 run
+    extrapolated = [k for k in ("axisym P3", "axisym P2") if k in refs and refs[k][1] is not None]
+    ax_key = extrapolated[0] if extrapolated else ("axisym P3" if "axisym P3" in refs else "axisym P2")
+    ax_ref = refs[ax_key][0]
     for r in rows:
         ref = ax_ref if r["cell"] == "axisym" else refs["hexagonal"][0]
         r["error"] = abs(r["pull_off_force"] / ref - 1) if r["finished"] else math.nan
@@ -93,6 +108,8 @@ def main(argv=None) -> dict:
                      f"{100 * r['error']:.2f}% | {100 * r['error_vs_hexagonal']:.2f}% | {r['steps']} | "
                      f"{r['newton']} | {r['factorizations']} | {r['wall']:.1f} |")
     lines += [""] + [f"- reference {k}: {1e3 * v[0]:.5f} mN ({v[2]})" for k, v in refs.items()]
+    lines.append(f"- the axisymmetric rows are measured against the {ax_key} reference")
+    lines += [f"- not finished: {r['cell']} P{r['order']} {r['n']} el/r ({r['reason']})" for r in rows if not r["finished"]]
     if len(ok) > 2:
         import numpy as np
 
