@@ -56,6 +56,9 @@ def _load(name):
 
 
 def main(argv=None) -> dict:
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fast", action="store_true")
     parser.add_argument("--collect", action="store_true", help="only assemble the report")
@@ -77,7 +80,7 @@ def main(argv=None) -> dict:
                              else [])
             times[name] = time.perf_counter() - t0
     parts = [f"# ngrve study report\n\nGenerated {datetime.date.today()} by `python studies/make_report.py"
-             f"{' --fast' if args.fast else ''}`"
+             f"{' ' + ' '.join(argv) if argv else ''}`"
              + (f"; total {sum(times.values()) / 60:.1f} min "
                 f"({', '.join(f'{k} {v:.0f} s' for k, v in times.items())})" if times else "")
              + ". Each section says whether its study ran in fast mode; figures are copied to report/.\n"]

@@ -125,7 +125,9 @@ def main(argv=None) -> dict:
     figure(rows)
     (OUT / "speed_accuracy.md").write_text(
         "# Speed against accuracy (nominal pull-off, czm3)\n\n"
-        f"{len(rows)} runs in {wall:.0f} s, one at a time.\n\n{text}\n\n![chart](speed_accuracy.png)\n")
+        + (f"{len(rows)} runs, {sum(r['wall'] for r in rows):.0f} s in all (figures from their histories), "
+           "run one at a time." if args.reuse else f"{len(rows)} runs in {wall:.0f} s, one at a time.")
+        + f"{' Fast mode.' if args.fast else ''}\n\n{text}\n\n![chart](speed_accuracy.png)\n")
     return {"rows": rows, "references": refs, "cost_exponent": slope, "wall": wall}
 
 
