@@ -110,11 +110,9 @@ class PathConstraint:
         self.U_n.data = U
         self.d_n = p.grip_displacement
         self.c_n = self.opening_integral()
-        if self.kind == "opening":
-            pass
-        elif self.direction is None:
-            raise ValueError("riks constraint: no direction (call initial_tau first)")
-        else:
+        if self.kind == "riks":
+            if self.direction is None:
+                raise ValueError("riks constraint: no direction (call initial_tau first)")
             self._t_dot_U_n = float(np.dot(self.direction, self.U_n.FV().NumPy()))
 
     def residual_and_gradient(self, tau: float) -> tuple[float, np.ndarray]:

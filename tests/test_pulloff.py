@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
+from ngrve import reference
 from ngrve.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
@@ -178,8 +179,8 @@ def test_default_nominal_run_separates():
     sim = _run()
     assert sim.config.mesh.elements_per_radius == 10 and sim.config.geometry.cell == "wedge"
     assert sim.result.completed, sim.result.reason
-    kendall = math.sqrt(8 * math.pi * 0.02 * W * 0.07**3)
-    assert 0.7 * kendall < sim.result.pull_off_force < kendall < 0.026 * math.pi * 0.07**2
+    kendall = reference.kendall_pull_off(0.02, W, 0.07)
+    assert 0.7 * kendall < sim.result.pull_off_force < kendall < reference.strength_limit(0.026, 0.07)
 
 
 @pytest.mark.slow

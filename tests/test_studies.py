@@ -132,7 +132,7 @@ def test_smooth_verification_fast():
     Maugis-Dugdale value at the law's Maugis parameter (3.0 and 1.5 here; measured -3.0% and
     -1.1% at 2 elements: contact activation bonds only what touched, Maugis's attraction acts
     outside the contact too)."""
-    import math
+    from ngrve import reference
 
     report = _load("smooth_verification").main(["--fast"])
     assert all(r["finished"] for r in report["rows"]), [r["reason"] for r in report["rows"]]
@@ -142,7 +142,7 @@ def test_smooth_verification_fast():
     for r in report["rows"]:
         c = r["config"].cohesive
         R = r["config"].geometry.probe_radius
-        jkr, dmt = 1.5 * math.pi * c.work * R, 2 * math.pi * c.work * R
+        jkr, dmt = reference.jkr_pull_off(c.work, R), reference.dmt_pull_off(c.work, R)
         assert 0.97 * jkr < r["pull_off_force"] < dmt, r["preset"]
     smooth = _load("smooth_verification")
     for r in report["rows"]:
