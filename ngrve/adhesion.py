@@ -46,7 +46,7 @@ from geometry.probe import ProbeGeometry
 from . import newton
 from .cohesive import dissipated_energy_density, effective_separation, interface_potential, make_law
 from .config import Config
-from .hyperelastic import MixedField, NeoHookean, bulk_energy
+from .hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 from .meshing import MeshedModel
 from .surfaces import rigid_surface
 
@@ -217,7 +217,8 @@ class AdhesionProblem:
         u, p = f.split()
         weight = f.volume_weight()
         form = ng.BilinearForm(f.space, symmetric=True)
-        form += ng.Variation(bulk_energy(f, self.material, u, p).Compile() * ng.dx)
+        form += ng.Variation(compiled_bulk_energy(f, self.material, self.config.solver.compile)
+                             * ng.dx)
         # interface drag 1/2 c |u - u_ref|^2 on Gamma (N/mm^3; c = 0 except in relax())
         self.relaxation = ng.Parameter(0.0)
         self.u_ref = ng.GridFunction(f.space)
@@ -331,8 +332,15 @@ class AdhesionProblem:
 
         ``"tangent"``: the tangent predictor (:func:`ngrve.newton.predict`); ``"rigid"``: the
         whole substrate translates with the grip (the direction of a detaching state, used for
-        jumps where the tangent is near singular).
+        jumps where the tangent is near singular); ``"free"``: the stress-free substrate
+        translated rigidly to d (u = d along the pull, p = 0), the state after a complete
+        detachment.
         """
+        if predictor == "free":
+            self.field.gfu.vec[:] = 0.0
+            self.field.gfu.components[self.pull].vec.data = d * self._ones_pull()
+            self.grip_displacement = d
+            return
         if predictor == "rigid":
             self.field.gfu.components[self.pull].vec.data += (d - self.grip_displacement) * \
                 self._ones_pull()
@@ -363,7 +371,7 @@ class AdhesionProblem:
                             linear=self.linear, reuse=s.tangent_reuse if reuse is None else reuse,
                             line_search=s.line_search == "backtracking")
 
-    def relax(self, max_pseudo_steps: int = 120) -> newton.NewtonResult:
+    def relax(self, max_pseudo_steps: int = 40, max_iterations: int = 40) -> newton.NewtonResult:
         """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
 
         Adds the drag 1/2 c |u - u_ref|^2 on the bonded interface points past half the peak and
@@ -374,6 +382,9 @@ class AdhesionProblem:
         stay well posed far below the slope itself); failed steps raise it x 3.
         Every 4 pseudo steps, and when a step moved no point by more than 1e-3 of the peak
         opening, plain Newton (c = 0, at most 8 iterations) is tried from the current state.
+        The work is bounded: pseudo steps stop after ``max_pseudo_steps`` or once
+        ``max_iterations`` Newton iterations have been spent (reason "relaxation"), and an
+        equilibrium with an inverted element is refused (reason "inverted_element").
         Used to jump over unstable stretches that displacement control cannot follow.
         """
         c_floor = 0.1 * self.law.softening_stiffness
@@ -384,7 +395,10 @@ class AdhesionProblem:
         previous = self.field.gfu.vec.CreateVector()
         previous.data = self.field.gfu.vec
         here = self.field.gfu.vec.CreateVector()
+        reason = "relaxation"
         for k in range(1, max_pseudo_steps + 1):
+            if its >= max_iterations:
+                break
             self.u_ref.vec.data = self.field.gfu.vec
             before = self._opening_values()
             self._set_drag_mask()
@@ -412,13 +426,23 @@ class AdhesionProblem:
                 its += final.iterations
                 facs += final.factorizations
                 if final.converged:
-                    return newton.NewtonResult(True, its, final.residual, "converged", facs)
+                    if self.admissible():
+                        return newton.NewtonResult(True, its, final.residual, "converged", facs)
+                    reason = "inverted_element"
+                    break
                 self.field.gfu.vec.data = here
             if r.iterations <= 4:
                 c = max(0.3 * c, c_floor)
         self.relaxation.Set(0.0)
         self.restore(saved)
-        return newton.NewtonResult(False, its, float("nan"), "relaxation", facs)
+        log.debug("relax failed after %d Newton iterations (%s)", its, reason)
+        return newton.NewtonResult(False, its, float("nan"), reason, facs)
+
+    def traction_free(self) -> bool:
+        """Whether no interface point is inside the cohesive range (every opening >= the
+        separation opening deltaf): the interface then carries no traction, and the stress-free
+        substrate (``set_grip(d, "free")``) is an exact equilibrium."""
+        return bool(np.all(self._opening_values() >= self.law.separation_opening))
 
     def _set_drag_mask(self) -> None:
         """Drag only on bonded points near or past the peak and not yet separated."""

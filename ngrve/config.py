@@ -138,6 +138,13 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         on the displacement DOFs about the last step's direction (mm).
     ``inverse = "auto"``
         ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
+    ``compile = "auto"``
+        ``"auto"`` (3D problems of 2500 DOFs or more: the bulk energy is compiled to machine
+        code by NGSolve's ``Compile(realcompile=True)``, about 10 s once per process, and reused
+        by every later problem of the same field layout and shear modulus, smaller ones
+        included; other problems are interpreted) | ``"real"`` (compile always) | ``"none"``
+        (interpreted). Falls back to interpreted, with a warning, where no C++ compiler
+        (``ngscxx``) is found.
     ``threads = 0``
         Integer >= 0; 0 = all cores.
     ``newton_tol = 1e-8``
@@ -210,6 +217,7 @@ LineSearch = Literal["backtracking", "none"]
 OnUnstable = Literal["jump", "stop"]
 MeshBuild = Literal["netgen", "wedge_images"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
+CompileMode = Literal["auto", "real", "none"]
 
 
 class CohesivePreset(NamedTuple):
@@ -554,6 +562,7 @@ class SolverConfig(_Section):
     method: Method = "arclength"
     arc_constraint: ArcConstraint = "opening"
     inverse: Inverse = "auto"
+    compile: CompileMode = "auto"
     threads: int = field(default=0, metadata=_at_least(0))
     newton_tol: float = field(default=1e-8, metadata=_above(0))
     max_newton: int = field(default=30, metadata=_at_least(1))

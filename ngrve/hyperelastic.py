@@ -28,13 +28,24 @@ indefinite.
 
 from __future__ import annotations
 
+import logging
 import math
+import os
+import shutil
+import sys
 from dataclasses import dataclass
 
 import ngsolve as ng
 from ngsolve import CF, Det, Id, Inv, Trace, grad, log
 
+logger = logging.getLogger(__name__)
+
 AXES = ("x", "y", "z")
+COMPILE_MODES = ("auto", "real", "none")
+AUTO_COMPILE_DOFS = 2500
+# bulk energies compiled to machine code, by field layout and shear modulus (see
+# compiled_bulk_energy)
+_COMPILED: dict[tuple, CF] = {}
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,7 @@ class MixedField:
         self.mesh = mesh
         self.order = order
         self.axisymmetric = axisymmetric
+        self.periodic = periodic
         self.components = AXES[: mesh.dim]
         fixed = dict(fixed or {})
         unknown = set(fixed) - set(self.components)
@@ -134,3 +146,52 @@ def bulk_energy(field: MixedField, material: NeoHookean, u=None, p=None) -> CF:
         u, p = field.split()
     F = field.deformation_gradient(u)
     return field.volume_weight() * material.lagrangian(F, p)
+
+
+def _compiler() -> bool:
+    """Whether NGSolve's compiler wrapper ``ngscxx`` can be called (it is looked up on PATH;
+    a virtual environment that is not activated has it beside its python, which is then put
+    on PATH)."""
+    if shutil.which("ngscxx"):
+        return True
+    here = os.path.dirname(sys.executable)
+    if os.access(os.path.join(here, "ngscxx"), os.X_OK):
+        os.environ["PATH"] = here + os.pathsep + os.environ.get("PATH", "")
+        return True
+    return False
+
+
+def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "auto") -> CF:
+    """:func:`bulk_energy` of the trial functions, ``Compile``d for a ``Variation``.
+
+    ``mode``: ``"real"`` compiles it to machine code (``Compile(realcompile=True)``: assembly of
+    the tangent about 2-3x faster than interpreted, for about 10 s of C++ compilation);
+    ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
+    for 3D fields of at least ``AUTO_COMPILE_DOFS`` DOFs (the nominal wedge cell at 10 el/r:
+    2687; smaller runs finish before compilation would pay); ``"none"`` interprets. A compiled energy is kept for the rest of the process and reused by every
+    field of the same layout (dimension, order, periodicity) and shear modulus: its code
+    refers to the trial functions through their differential operators, not their mesh, so it
+    assembles the same matrices on any mesh (checked in the tests). Where compilation is not
+    possible (no ``ngscxx`` or compiler) the interpreted energy is used and a warning logged.
+    """
+    if mode not in COMPILE_MODES:
+        raise ValueError(f"compile: unknown mode {mode!r} (allowed: {', '.join(COMPILE_MODES)})")
+    interpreted = bulk_energy(field, material).Compile()
+    if mode == "none":
+        return interpreted
+    key = (field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
+    if key in _COMPILED:
+        return _COMPILED[key]
+    if mode == "auto" and (field.axisymmetric or field.ndof < AUTO_COMPILE_DOFS):
+        return interpreted
+    if not _compiler():
+        logger.warning("no ngscxx on PATH: the bulk energy is interpreted (solver.compile)")
+        return interpreted
+    try:
+        compiled = bulk_energy(field, material).Compile(realcompile=True, wait=True)
+    except Exception as exc:  # NGSolve raises NgException when the compiler fails
+        logger.warning("compiling the bulk energy failed (%s): interpreted instead", exc)
+        return interpreted
+    logger.info("bulk energy compiled to machine code (%s)", key)
+    _COMPILED[key] = compiled
+    return compiled

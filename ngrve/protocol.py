@@ -13,9 +13,12 @@ length (past it), so that the peak and the softening branch are resolved, and gr
 up to ``loading.max_step``) after an easy step (<= 4 Newton iterations; with tangent reuse,
 <= 2 fresh tangents), never beyond what the opening-change bound of the last step allows. When steps collapse below
 ``min_step`` on the retract branch (an unstable detachment that displacement control cannot
-follow), a jump is made by pseudo-time relaxation (:meth:`AdhesionProblem.relax`), trying
-max_step/4 from a rigid-translation predictor, then from the tangent predictor, then max_step,
-and flagged in the history; if all fail the run stops and says where.
+follow), a jump of max_step/4 is made and flagged in the history: by pseudo-time relaxation
+(:meth:`AdhesionProblem.relax`, bounded work, inverted states refused) from a rigid-translation
+predictor, then from the tangent predictor, and, if both fail, to the stress-free substrate
+(complete detachment; tried where it is an exact equilibrium, no interface point inside the
+cohesive range); if that
+fails too the run stops and says where.
 
 The external work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated
 by the trapezoidal rule over accepted steps; with the bulk elastic energy, the interface
@@ -38,6 +41,7 @@ from typing import Callable
 from .adhesion import AdhesionProblem
 from .arclength import PathConstraint
 from .arclength import step as arc_step
+from .newton import NewtonResult
 
 log = logging.getLogger(__name__)
 
@@ -136,8 +140,9 @@ def _growth(result, reuse: float, change: float) -> float:
     return min(grow, 0.9 / change) if change > 0 else grow
 
 def _jump_attempts(max_step: float) -> list[tuple[str, float]]:
-    """Predictors and grip steps tried, in order, to jump over an unstable stretch."""
-    return [("rigid", max_step / 4), ("tangent", max_step / 4), ("rigid", max_step)]
+    """Predictors and grip steps tried, in order, to jump over an unstable stretch ("free":
+    Newton from the stress-free substrate, the others: relaxation)."""
+    return [("rigid", max_step / 4), ("tangent", max_step / 4), ("free", max_step / 4)]
 
 
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
@@ -264,9 +269,13 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         if problem.timed:
             problem.begin_time_step(abs(d_try - st.d) / cfg.speed)
         problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
-        # a relaxation jump is not checked: rejecting its inverted states left the nominal
-        # wedge at 8 and 10 el/r with no jump that passed (all three attempts inverted)
-        result = problem.relax() if jumped else _checked(problem, problem.solve())
+        # a relaxation jump refuses inverted states itself; the stress-free state is tried
+        # only where it is an exact equilibrium (nothing inside the cohesive range)
+        if jumped and jump_attempts[0][0] == "free":
+            result = (_checked(problem, problem.solve()) if problem.traction_free() else
+                      NewtonResult(False, 0, float("nan"), "not_traction_free", 0))
+        else:
+            result = problem.relax() if jumped else _checked(problem, problem.solve())
         st.newton_iterations += result.iterations
         st.factorizations += result.factorizations
         if not result.converged:
@@ -334,7 +343,8 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 st.phase = "retract"
                 st.step = abs(st.step)
         else:
-            reason, separation = ended(state, past_peak=st.d > st.peak_d)
+            # (a jump lands past the peak even where a snap-back took d behind it)
+            reason, separation = ended(state, past_peak=st.d > st.peak_d or rec.jump)
         if not reason and rec.phase == st.phase:
             grown = st.step * _growth(result, problem.config.solver.tangent_reuse, change)
             st.step = grown if abs(grown) <= max_step else math.copysign(max_step, grown)

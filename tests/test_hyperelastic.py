@@ -16,7 +16,8 @@ from ngsolve.meshes import MakeStructured2DMesh, MakeStructured3DMesh
 from netgen.occ import X, Y, Z, Box, OCCGeometry, Pnt, Rectangle
 
 from ngrve import newton
-from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy
+from ngrve import hyperelastic
+from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 
 MU = 0.005  # MPa, the substrate (SPEC Table 1)
 STRETCHES = [0.6, 0.8, 0.95, 1.1, 1.5, 2.0]
@@ -185,3 +186,35 @@ def test_convergence_rate_axisymmetric_manufactured():
         hs.append(1 / n), eu.append(e_u), ep.append(e_p)
     assert _rate(hs, eu) == pytest.approx(2.0, abs=0.25), eu
     assert _rate(hs, ep) >= 1.8, ep
+
+
+@pytest.mark.skipif(not hyperelastic._compiler(), reason="no ngscxx (C++ compilation) here")
+def test_compiled_energy_reused_on_another_mesh():
+    """The bulk energy compiled to machine code once (solver.compile) is reused for fields of
+    the same layout on other meshes: on a mesh it was not compiled from, in a finitely deformed
+    state, it must assemble the interpreted residual and tangent to round-off (1e-12)."""
+    material = NeoHookean(MU)
+
+    def field_on(maxh):
+        mesh = ng.Mesh(OCCGeometry(Box(Pnt(0, 0, 0), Pnt(1, 1, 1))).GenerateMesh(maxh=maxh))
+        return MixedField(mesh, order=2)
+
+    first, other = field_on(0.6), field_on(0.4)
+    compiled = compiled_bulk_energy(first, material, "real")
+    assert compiled_bulk_energy(other, material, "real") is compiled  # the process cache
+    assert compiled_bulk_energy(other, material, "none") is not compiled
+    u, p = other.gfu.components[:3], other.gfu.components[3]
+    for i, ui in enumerate(u):
+        ui.Set(0.1 * sin(2 * x + y) * (i + 1) + 0.05 * z * z)
+    p.Set(0.01 * cos(x + z))
+    results = []
+    for energy in (compiled, bulk_energy(other, material).Compile()):
+        form = ng.BilinearForm(other.space, symmetric=True)
+        form += ng.Variation(energy * ng.dx)
+        form.AssembleLinearization(other.gfu.vec)
+        res = other.gfu.vec.CreateVector()
+        form.Apply(other.gfu.vec, res)
+        results.append((form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()))
+    (K1, R1), (K2, R2) = results
+    assert np.max(np.abs(K1 - K2)) <= 1e-12 * np.max(np.abs(K2))
+    assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))

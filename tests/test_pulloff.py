@@ -171,14 +171,17 @@ def test_run_writes_history(tmp_path):
 
 def test_default_nominal_run_separates():
     """``ngrve run`` without a config (wedge cell, czm3, 10 el/r; about 40 s): traced to full
-    separation (a check that rejected inverted states in relaxation jumps once failed this run at
-    8 and 10 el/r while 6 passed). The pull-off lies between the limits of SPEC: below Kendall's
+    separation, with no inverted element in any recorded state (relaxation jumps that land on
+    one are refused; the final ligament's jump then lands on the stress-free substrate). The pull-off lies between the limits of SPEC: below Kendall's
     sqrt(8 pi E* w a^3) = 0.227 mN (the cohesive zone, l = 0.13 a, is not short) and below the
     strength limit sigma pi a^2 = 0.40 mN, above 70% of Kendall (the flat punch of
     test_kendall_approached_from_below gives 87% at l = 0.14 a; measured here 80%)."""
     sim = _run()
     assert sim.config.mesh.elements_per_radius == 10 and sim.config.geometry.cell == "wedge"
     assert sim.result.completed, sim.result.reason
+    # no state of the history has an inverted element (its ln J energy would not be finite),
+    # the jumps over the final ligament included
+    assert all(math.isfinite(r.elastic_energy) for r in sim.result.history)
     kendall = reference.kendall_pull_off(0.02, W, 0.07)
     assert 0.7 * kendall < sim.result.pull_off_force < kendall < reference.strength_limit(0.026, 0.07)
 
