@@ -371,7 +371,7 @@ class AdhesionProblem:
                             linear=self.linear, reuse=s.tangent_reuse if reuse is None else reuse,
                             line_search=s.line_search == "backtracking")
 
-    def relax(self, max_pseudo_steps: int = 40, max_iterations: int = 40) -> newton.NewtonResult:
+    def relax(self, max_pseudo_steps: int = 80, max_iterations: int = 200) -> newton.NewtonResult:
         """Reach equilibrium from a far state by pseudo-time relaxation of the interface.
 
         Adds the drag 1/2 c |u - u_ref|^2 on the bonded interface points past half the peak and
@@ -437,6 +437,29 @@ class AdhesionProblem:
         self.restore(saved)
         log.debug("relax failed after %d Newton iterations (%s)", its, reason)
         return newton.NewtonResult(False, its, float("nan"), reason, facs)
+
+    def total_energy(self) -> float:
+        """Bulk elastic energy + interface potential + dissipated cohesive energy of the cell
+        (N mm): the energy a quasi-static path has taken from the grip."""
+        elastic, interface = self.energies()
+        return elastic + interface + self.state().dissipated_energy
+
+    def free_state_reachable(self, d: float) -> bool:
+        """Whether a jump from the current (converged) state to the stress-free substrate at
+        grip displacement d is possible: that state is an exact equilibrium
+        (:meth:`traction_free`) and its energy, every bond broken (w per bonded area), does not
+        exceed the current total energy (the energy stored suffices to break what still holds;
+        a dynamic snap with energy to spare runs through to separation). The state is left
+        unchanged."""
+        if self.config.cohesive.activation == "none":
+            return False
+        saved = self.save()
+        current = self.total_energy()
+        bonded = self.state().bonded_area
+        self.set_grip(d, "free")
+        free = self.traction_free()
+        self.restore(saved)
+        return free and self.law.work * bonded <= current
 
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every opening >= the

@@ -13,12 +13,12 @@ length (past it), so that the peak and the softening branch are resolved, and gr
 up to ``loading.max_step``) after an easy step (<= 4 Newton iterations; with tangent reuse,
 <= 2 fresh tangents), never beyond what the opening-change bound of the last step allows. When steps collapse below
 ``min_step`` on the retract branch (an unstable detachment that displacement control cannot
-follow), a jump of max_step/4 is made and flagged in the history: by pseudo-time relaxation
-(:meth:`AdhesionProblem.relax`, bounded work, inverted states refused) from a rigid-translation
-predictor, then from the tangent predictor, and, if both fail, to the stress-free substrate
-(complete detachment; tried where it is an exact equilibrium, no interface point inside the
-cohesive range); if that
-fails too the run stops and says where.
+follow), a jump of max_step/4 is made and flagged in the history: straight to the stress-free
+substrate where that is possible (an exact equilibrium, nothing inside the cohesive range, and
+the energy stored suffices to break every bond left: a snap with energy to spare runs through
+to separation), else by pseudo-time relaxation (:meth:`AdhesionProblem.relax`, bounded work,
+inverted states refused) from a rigid-translation predictor, then from the tangent predictor;
+if all fail the run stops and says where.
 
 The external work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated
 by the trapezoidal rule over accepted steps; with the bulk elastic energy, the interface
@@ -41,7 +41,6 @@ from typing import Callable
 from .adhesion import AdhesionProblem
 from .arclength import PathConstraint
 from .arclength import step as arc_step
-from .newton import NewtonResult
 
 log = logging.getLogger(__name__)
 
@@ -139,10 +138,16 @@ def _growth(result, reuse: float, change: float) -> float:
     grow = 1.5 if easy else 1.0
     return min(grow, 0.9 / change) if change > 0 else grow
 
-def _jump_attempts(max_step: float) -> list[tuple[str, float]]:
-    """Predictors and grip steps tried, in order, to jump over an unstable stretch ("free":
-    Newton from the stress-free substrate, the others: relaxation)."""
-    return [("rigid", max_step / 4), ("tangent", max_step / 4), ("free", max_step / 4)]
+def _jump_attempts(problem: AdhesionProblem, max_step: float) -> list[tuple[str, float]]:
+    """Predictors and grip steps tried, in order, to jump over an unstable stretch from the
+    current state: relaxation from a rigid translation, then from the tangent predictor;
+    first of all the stress-free substrate ("free"), where a jump to it is possible
+    (:meth:`AdhesionProblem.free_state_reachable`)."""
+    dd = max_step / 4
+    attempts = [("rigid", dd), ("tangent", dd)]
+    if problem.free_state_reachable(problem.grip_displacement + dd):
+        attempts.insert(0, ("free", dd))
+    return attempts
 
 
 def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None] | None = None,
@@ -237,7 +242,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                     log.info("path-following stalled at d = %.6g mm (%s); trying a jump",
                              st.d, result.reason)
                     st.mode, st.tau, arc = "displacement", 0.0, None
-                    jump_attempts = _jump_attempts(max_step)
+                    jump_attempts = _jump_attempts(problem, max_step)
                     st.step, jumped = jump_attempts[0][1], True
                 continue
             state = problem.state()
@@ -269,13 +274,9 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         if problem.timed:
             problem.begin_time_step(abs(d_try - st.d) / cfg.speed)
         problem.set_grip(d_try, predictor=jump_attempts[0][0] if jumped else "tangent")
-        # a relaxation jump refuses inverted states itself; the stress-free state is tried
-        # only where it is an exact equilibrium (nothing inside the cohesive range)
-        if jumped and jump_attempts[0][0] == "free":
-            result = (_checked(problem, problem.solve()) if problem.traction_free() else
-                      NewtonResult(False, 0, float("nan"), "not_traction_free", 0))
-        else:
-            result = problem.relax() if jumped else _checked(problem, problem.solve())
+        # a relaxation jump refuses inverted states itself
+        relaxing = jumped and jump_attempts[0][0] != "free"
+        result = problem.relax() if relaxing else _checked(problem, problem.solve())
         st.newton_iterations += result.iterations
         st.factorizations += result.factorizations
         if not result.converged:
@@ -297,7 +298,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                     break
                 if st.phase == "retract":
                     log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
-                    jump_attempts = _jump_attempts(max_step)
+                    jump_attempts = _jump_attempts(problem, max_step)
                     st.step, jumped = jump_attempts[0][1], True
                     continue
                 reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"

@@ -105,3 +105,11 @@ def test_displacement_control_jumps_over_it():
     assert any(r.jump for r in disp.history)
     last = disp.history[-1]
     assert last.external_work > 1.2 * (last.elastic_energy + last.interface_energy + last.dissipated_energy)
+    # the column stores far more elastic energy at the peak than the w pi a^2 its bonds need:
+    # the jump lands on the stress-free column, exactly (no elastic energy, no force), with
+    # every bond broken
+    first = next(r for r in disp.history if r.jump)
+    peak = max(r.elastic_energy for r in disp.history)
+    assert peak > 2 * W * math.pi * A**2
+    assert first.elastic_energy <= 1e-12 * peak and abs(first.force) <= 1e-12 * SIGMA * math.pi * A**2
+    assert first.dissipated_energy == pytest.approx(W * math.pi * A**2, rel=0.01)
