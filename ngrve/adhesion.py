@@ -438,12 +438,6 @@ class AdhesionProblem:
         log.debug("relax failed after %d Newton iterations (%s)", its, reason)
         return newton.NewtonResult(False, its, float("nan"), reason, facs)
 
-    def total_energy(self) -> float:
-        """Bulk elastic energy + interface potential + dissipated cohesive energy of the cell
-        (N mm): the energy a quasi-static path has taken from the grip."""
-        elastic, interface = self.energies()
-        return elastic + interface + self.state().dissipated_energy
-
     def free_state_reachable(self, d: float) -> bool:
         """Whether a jump from the current (converged) state to the stress-free substrate at
         grip displacement d is possible: that state is an exact equilibrium
@@ -454,12 +448,13 @@ class AdhesionProblem:
         if self.config.cohesive.activation == "none":
             return False
         saved = self.save()
-        current = self.total_energy()
-        bonded = self.state().bonded_area
+        elastic, interface = self.energies()
+        state = self.state()
+        current = elastic + interface + state.dissipated_energy
         self.set_grip(d, "free")
         free = self.traction_free()
         self.restore(saved)
-        return free and self.law.work * bonded <= current
+        return free and self.law.work * state.bonded_area <= current
 
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every opening >= the

@@ -168,30 +168,31 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     the tangent about 2-3x faster than interpreted, for about 10 s of C++ compilation);
     ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
     for 3D fields of at least ``AUTO_COMPILE_DOFS`` DOFs (the nominal wedge cell at 10 el/r:
-    2687; smaller runs finish before compilation would pay); ``"none"`` interprets. A compiled energy is kept for the rest of the process and reused by every
-    field of the same layout (dimension, order, periodicity) and shear modulus: its code
+    2687; smaller runs finish before compilation would pay); ``"none"`` interprets. A
+    compiled energy is kept for the rest of the process and reused by every field of the same
+    layout (dimension, order, periodicity) and shear modulus: its code
     refers to the trial functions through their differential operators, not their mesh, so it
     assembles the same matrices on any mesh (checked in the tests). Where compilation is not
     possible (no ``ngscxx`` or compiler) the interpreted energy is used and a warning logged.
     """
     if mode not in COMPILE_MODES:
         raise ValueError(f"compile: unknown mode {mode!r} (allowed: {', '.join(COMPILE_MODES)})")
-    interpreted = bulk_energy(field, material).Compile()
+    energy = bulk_energy(field, material)
     if mode == "none":
-        return interpreted
+        return energy.Compile()
     key = (field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
     if key in _COMPILED:
         return _COMPILED[key]
     if mode == "auto" and (field.axisymmetric or field.ndof < AUTO_COMPILE_DOFS):
-        return interpreted
+        return energy.Compile()
     if not _compiler():
         logger.warning("no ngscxx on PATH: the bulk energy is interpreted (solver.compile)")
-        return interpreted
+        return energy.Compile()
     try:
-        compiled = bulk_energy(field, material).Compile(realcompile=True, wait=True)
+        compiled = energy.Compile(realcompile=True, wait=True)
     except Exception as exc:  # NGSolve raises NgException when the compiler fails
         logger.warning("compiling the bulk energy failed (%s): interpreted instead", exc)
-        return interpreted
+        return energy.Compile()
     logger.info("bulk energy compiled to machine code (%s)", key)
     _COMPILED[key] = compiled
     return compiled
