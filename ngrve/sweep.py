@@ -120,11 +120,13 @@ _ONE_CASE = threading.Lock()
 
 
 def _same_run(a: Config, b: Config) -> bool:
-    """The same run up to the NGSolve thread count (which a rerun with other workers changes)."""
+    """The same run up to the NGSolve thread count (which a rerun with other workers changes)
+    and the file name it was written to (a study folder moved or copied keeps its runs)."""
     import dataclasses
 
     def strip(c):
-        return dataclasses.replace(c, solver=dataclasses.replace(c.solver, threads=0))
+        return dataclasses.replace(c, solver=dataclasses.replace(c.solver, threads=0),
+                                   output=dataclasses.replace(c.output, file="-"))
 
     return strip(a) == strip(b)
 

@@ -3,6 +3,7 @@ case and an index; finished cases skipped, a killed one resumed, a failing one r
 
 import csv
 import signal
+import shutil
 import subprocess
 import sys
 import time
@@ -172,3 +173,8 @@ def test_changed_study_refuses_stale_files(tmp_path):
     rows = sweep(_study(tmp_path, '[vary]\n"geometry.spacing" = [0.128]\n'), folder, workers=1)
     assert rows[0]["status"] == "failed" and "another config" in rows[0]["reason"]
     assert (folder / first[0]["file"]).exists()
+    # the same study in a copied folder: its run is recognised (only the file name differs)
+    shutil.copytree(folder, tmp_path / "moved")
+    again = sweep(_study(tmp_path, '[vary]\n"geometry.spacing" = [0.256]\n'), tmp_path / "moved", workers=1)
+    assert again[0]["status"] == "skipped"
+    assert again[0]["pull_off_force"] == first[0]["pull_off_force"]
