@@ -8,7 +8,8 @@ czm3/czm4 under both spacing readings, thickness, speed_accuracy, stability, ben
 they are), then writes studies/REPORT.md: what the paper states next to what each study
 measured, with the tables the studies wrote under studies/out/ and their figures copied to
 studies/report/. ``--collect`` only re-assembles the report
-from the outputs already there. Prints the wall time of each study.
+from the outputs already there; a study with no output there keeps its section of the earlier
+report, marked as kept. Prints the wall time of each study.
 """
 
 from __future__ import annotations
@@ -48,6 +49,23 @@ STUDIES = [
      "and dropped runs that did not converge before the pull-off."),
     ("benchmark_run", [], "Where the wall time of one run goes", ""),
 ]
+def _sections(report: str) -> dict[str, str]:
+    """The sections of an earlier report by title (``## title`` up to the next one), each
+    marked once as kept from that report."""
+    head = report.split("\n\n", 2)[1] if report.count("\n\n") > 1 else ""
+    generated = head.split(" by ")[0].replace("Generated ", "")
+    out = {}
+    for chunk in report.split("\n## ")[1:]:
+        title, body = chunk.split("\n", 1)
+        if body.rstrip().endswith("(not run)"):
+            continue
+        mark = f"*(Section kept from the earlier report ({generated}): its study was not run here.)*\n\n"
+        if body.startswith("\n*(Section kept"):
+            mark = ""
+        out[title] = f"## {title}\n\n{mark}{body.lstrip(chr(10))}".rstrip("\n") + "\n"
+    return out
+
+
 def _load(name):
     spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
@@ -89,8 +107,12 @@ def main(argv=None) -> dict:
 
     figures_dir = args.output.parent / "report"
     figures_dir.mkdir(parents=True, exist_ok=True)
+    previous = _sections(args.output.read_text()) if args.output.exists() else {}
     for name, _, title, paper in STUDIES:
         md = OUT / f"{name}.md"
+        if not md.exists() and title in previous:  # a study not run here keeps its last section
+            parts.append(previous[title])
+            continue
         body = md.read_text().split("\n", 1)[1] if md.exists() else "(not run)\n"
         for png in re.findall(r"\]\(([^)]+\.png)\)", body):
             if (OUT / png).exists():

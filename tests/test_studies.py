@@ -233,3 +233,25 @@ def test_make_report_collects(tmp_path):
         assert f"](report/{name})" in text and (tmp_path / "report" / name).stat().st_size > 1000
     with pytest.raises(SystemExit, match="unknown studies"):
         make_report.main(["--only", "nonsense", "--output", str(tmp_path / "x.md")])
+
+
+def test_make_report_keeps_sections_of_studies_not_run(tmp_path, monkeypatch):
+    """A study with no output under studies/out/ keeps its section of the earlier report, marked
+    once as kept (also when the report is assembled again); one with output gets it; one with
+    neither says it was not run."""
+    make_report = _load("make_report")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "parametric.md").write_text("# Parametric\n\nNEW TABLE\n")
+    monkeypatch.setattr(make_report, "OUT", tmp_path / "out")
+    titles = {name: title for name, _, title, _ in make_report.STUDIES}
+    report = tmp_path / "REPORT.md"
+    report.write_text(f"# ngrve study report\n\nGenerated 2026-01-02 by `x`.\n\n"
+                      f"## {titles['speed_accuracy']}\n\n**ngrve.**\nOLD CHART\n\n"
+                      f"## {titles['parametric']}\n\nOLD TABLE\n")
+    for _ in range(2):
+        make_report.main(["--collect", "--output", str(report)])
+        text = report.read_text()
+        kept = text.split(f"## {titles['speed_accuracy']}\n")[1].split("\n## ")[0]
+        assert "OLD CHART" in kept and kept.count("kept from the earlier report (2026-01-02)") == 1
+        assert "NEW TABLE" in text and "OLD TABLE" not in text
+        assert text.split(f"## {titles['thickness']}\n")[1].split("\n## ")[0].strip() == "**ngrve.**(not run)"
