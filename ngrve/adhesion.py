@@ -462,6 +462,13 @@ class AdhesionProblem:
         substrate (``set_grip(d, "free")``) is an exact equilibrium."""
         return bool(np.all(self._opening_values() >= self.law.separation_opening))
 
+    def lowest_z(self) -> float:
+        """z of the lowest point of the substrate's interface face in the current state (mm;
+        pillar tops, or the flat surface, at z = 0), over the interface quadrature points: how
+        near the backing plane z = -h the substrate comes between the pillars."""
+        self._scratch.Set(self._solution_cfs()["bond"][self.model.mesh.dim - 1], definedon=self.region)
+        return float(np.min(self._scratch.vec.FV().NumPy()))
+
     def _set_drag_mask(self) -> None:
         """Drag only on bonded points near or past the peak and not yet separated."""
         self._scratch.Set(self._solution_cfs()["separation"], definedon=self.region)

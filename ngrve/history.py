@@ -59,7 +59,7 @@ UNITS = {
     "newton_iterations": "1", "factorizations": "1", "residual": "1", "wall_time": "s",
     "contact_area": "mm^2", "bonded_area": "mm^2", "damaged_area": "mm^2",
     "dissipated_energy": "N mm", "elastic_energy": "N mm", "interface_energy": "N mm",
-    "external_work": "N mm", "jump": "1", "kinetic_energy": "N mm", "viscous_energy": "N mm",
+    "external_work": "N mm", "jump": "1", "kinetic_energy": "N mm", "viscous_energy": "N mm", "lowest_z": "mm",
     "velocity": "mm/s", "acceleration": "mm/s^2", "opening_at_last_step": "mm",
     "pull_off_force": "N", "pull_off_displacement": "mm", "max_compression_force": "N",
     "max_compression_displacement": "mm", "separation_displacement": "mm",
@@ -163,13 +163,7 @@ class HistoryWriter:
         group = f.create_group("history")
         step = None
         for name in self.fields:
-            kind = self._record_type.__annotations__[name]
-            # fixed-length strings: variable-length ones live in the file's global heap, which a
-            # SIGKILL in mid-write can leave damaged for the writes of a resumed run
-            dtype = h5py.string_dtype(length=STR_LENGTH) if kind in ("str", str) else (
-                "i8" if kind in ("int", int, "bool", bool) else "f8")
-            ds = group.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(256,))
-            ds.attrs["units"] = UNITS.get(name, "")
+            ds = self._column(group, name)
             if name == "step":
                 ds.make_scale("step")
                 step = ds
@@ -185,6 +179,20 @@ class HistoryWriter:
             m.attrs["boundary_names"] = json.dumps(list(mesh.GetBoundaries()))
             m.attrs["dim"] = mesh.dim
         f.create_group("snapshots")
+
+    def _column(self, group, name: str, rows: int = 0):
+        """A new history dataset of ``rows`` rows, filled with the record's default value."""
+        kind = self._record_type.__annotations__[name]
+        # fixed-length strings: variable-length ones live in the file's global heap, which a
+        # SIGKILL in mid-write can leave damaged for the writes of a resumed run
+        dtype = h5py.string_dtype(length=STR_LENGTH) if kind in ("str", str) else (
+            "i8" if kind in ("int", int, "bool", bool) else "f8")
+        ds = group.create_dataset(name, shape=(rows,), maxshape=(None,), dtype=dtype, chunks=(256,))
+        ds.attrs["units"] = UNITS.get(name, "")
+        default = {fl.name: fl.default for fl in dataclasses.fields(self._record_type)}[name]
+        if rows and default is not dataclasses.MISSING:
+            ds[:] = default
+        return ds
 
     # --- writing ------------------------------------------------------------------------------
     def _guard(self, what, fn):
@@ -253,6 +261,8 @@ class HistoryWriter:
         def write():
             group = self.file["history"]
             for name in self.fields:
+                if name not in group:  # a column added since the file was written
+                    self._column(group, name, rows).dims[0].attach_scale(group["step"])
                 group[name].resize((rows,))
             snaps = self.file["snapshots"]
             for name in list(snaps):

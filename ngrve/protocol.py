@@ -70,6 +70,7 @@ class StepRecord:
     jump: bool                 # reached by a jump over an unstable stretch
     kinetic_energy: float = 0.0  # N mm, 1/2 rho int |v|^2 (solver.method = "dynamic")
     viscous_energy: float = 0.0  # N mm, dissipated by the interface viscosity since first contact
+    lowest_z: float = math.nan   # mm, lowest point of the substrate's interface face (tops at z = 0)
 
 
 @dataclass
@@ -188,7 +189,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                          state.bonded_area * per_unit, state.damaged_area * per_unit,
                          state.dissipated_energy * per_unit, elastic * per_unit,
                          interface * per_unit, st.external_work, jump,
-                         problem.kinetic_energy() * per_unit, st.viscous_energy)
+                         problem.kinetic_energy() * per_unit, st.viscous_energy, problem.lowest_z())
         history.append(rec)
         st.d, st.force, st.steps = d_new, f_new, len(history)
         if callback is not None:

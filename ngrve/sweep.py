@@ -35,7 +35,7 @@ import threading
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Collection
 from urllib.parse import urlsplit
 
 from .config import Config, ConfigError, _read_toml
@@ -178,14 +178,31 @@ def _is_dask_client(executor) -> bool:
     return distributed is not None and isinstance(executor, distributed.Client)
 
 
+def _listed(case: Case) -> dict:
+    """The index row of a case not selected to run: its finished file's summary, or "not run"."""
+    from .results import open_history
+
+    row = {"case": case.number, **case.values, "file": os.path.basename(case.path)}
+    try:
+        if os.path.exists(case.path):
+            h = open_history(case.path)
+            if _same_run(h.config, Config.from_toml(case.config_toml)):
+                return row | {"status": "skipped", **{k: h.summary.get(k, "") for k in SUMMARY}}
+    except Exception as exc:  # listed as not run, with the reason
+        return row | {"status": "not run", "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+    return row | {"status": "not run"}
+
+
 def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | None = None,
           executor: Executor | distributed.Client | None = None,
-          progress: Callable[[dict], None] | None = None) -> list[dict]:
+          progress: Callable[[dict], None] | None = None,
+          only: Collection[int] | None = None) -> list[dict]:
     """Run every case of ``study`` into ``folder``; returns the index rows (also written to
     ``folder/index.csv``). ``executor``, a ``concurrent.futures.Executor`` or a Dask
     ``distributed.Client`` (see :func:`dask_client`; its cluster then sets the workers),
     replaces the default process pool of ``workers`` processes. ``progress`` gets each row, in
-    case order."""
+    case order. ``only``: the case numbers to run; the others are listed from their finished
+    files (status "skipped") or as "not run"."""
     client = executor if _is_dask_client(executor) else None
     remote = False  # workers elsewhere: solver.threads = 0 is all the cores each may use there
     if client is not None:
@@ -196,14 +213,20 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     cases = load_study(study, folder)
+    if only is not None:
+        unknown = set(only) - {c.number for c in cases}
+        if unknown:
+            raise ConfigError("only", f"no case {min(unknown)} in the study (cases 1 to {len(cases)})")
+    every = cases
+    rows = [_listed(c) for c in every if only is not None and c.number not in only]
+    cases = [c for c in every if only is None or c.number in only]
     cores = os.cpu_count() or 1
-    threads = Config.from_toml(cases[0].config_toml).solver.threads
+    threads = Config.from_toml(every[0].config_toml).solver.threads
     if workers is None:
-        workers = _default_workers(threads, len(cases), cores)
+        workers = _default_workers(threads, max(1, len(cases)), cores)
     if threads == 0 and not remote:  # share the cores between the workers
         per = max(1, cores // workers)
         cases = [Case(c.number, c.values, _with_threads(c.config_toml, per), c.path) for c in cases]
-    rows = []
     own = executor is None
     # spawn, not fork: a forked child of a process whose NGSolve task manager has run
     # inherits its locks and can hang
@@ -218,7 +241,7 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
         if own:
             executor.shutdown()
     rows.sort(key=lambda r: r["case"])
-    keys = ["case", *cases[0].values, "status", *SUMMARY, "file"]
+    keys = ["case", *every[0].values, "status", *SUMMARY, "file"]
     with open(folder / "index.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         writer.writeheader()

@@ -1,14 +1,19 @@
 """The parametric study of the paper (Table 2, Figs. 8-10): pillar spacing x aspect ratio.
 
     python studies/parametric.py [--fast] [--presets czm3,czm4] [--readings gap,pitch]
-                                 [--workers N]
+                                 [--workers N] [--all] [--runs FOLDER]
 
 For each spacing reading (SPEC "Pillar lattice": ``gap``, s edge to edge, pitch s + 2r, the
 default; ``pitch``, s centre to centre, where s > 2r: not for s = 0.128 mm) and cohesive preset,
 the 9 configurations (s = 0.128, 0.256, 0.512 mm x h/2r = 0.25, 0.5, 1) run at the paper's three
 meshes, 6, 8 and 10 elements along the pillar radius (its "3, 4, 5 elements in the cohesive
 zone"; SPEC "Mesh measure"), on the wedge cell, through ``ngrve sweep`` (one history file per
-run under studies/out/parametric/READING-PRESET/). Per configuration: the mean and standard
+run under studies/out/parametric/CELL-MESHES-READING-PRESET/, or under ``--runs``). The pillar
+height enters a run only through the backing plane z = -h: a run whose substrate stayed above
+its backing plane at every step (by deltaf / 10; by deltaf where the law acts at a distance,
+``cohesive.activation = "always"``) is the same run for any taller pillar, which is then
+recorded as equivalent to it rather than computed again (``--all`` computes every
+case; ``--fast`` computes one equivalent case as well and reports both). Per configuration: the mean and standard
 deviation over the meshes of the pull-off force per pillar (Fig. 8, with the zoomed panel) and
 of the apparent pull-off stress (Fig. 9, with the sigma_n line), the contact area at the largest
 compression (whether the substrate touches the backing layer between the pillars: more than
@@ -29,11 +34,12 @@ import pathlib
 import statistics
 import time
 
-from ngrve.config import load_config
+from ngrve.config import Config, load_config
 from ngrve.results import open_history
-from ngrve.sweep import sweep
+from ngrve.sweep import load_study, sweep
 
 OUT = pathlib.Path(__file__).parent / "out"
+RUNS = OUT / "parametric"  # one folder of run files per reading and preset (--runs)
 SPACINGS = (0.128, 0.256, 0.512)
 HEIGHTS = (0.035, 0.070, 0.140)  # h/2r = 0.25, 0.5, 1
 RADIUS = 0.070
@@ -58,20 +64,63 @@ def study_toml(reading: str, preset: str, meshes, cell: str) -> str:
         f'"mesh.elements_per_radius" = {list(meshes)}', ""])
 
 
-def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None) -> list[dict]:
-    folder = OUT / "parametric" / f"{cell}-{'-'.join(map(str, meshes))}-{reading}-{preset}"
+def _run_figures(row: dict, path: pathlib.Path) -> dict:
+    h = open_history(path)
+    low = [z for z in h.history["lowest_z"] if math.isfinite(z)] if "lowest_z" in h.history else []
+    return row | {"contact_max": float(max(h.history["contact_area"])),
+                  "jumps": int(sum(h.history["jump"])), "path": str(path),
+                  "lowest_z": min(low) if len(low) == len(h.history["contact_area"]) else math.nan}
+
+
+def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None,
+              reuse: bool = True, runs: pathlib.Path = RUNS) -> list[dict]:
+    """Run one reading and preset. ``reuse``: the pillar height enters a run only through the
+    backing plane z = -h; a run whose substrate stayed above its backing plane by a margin at
+    every step (``lowest_z`` > margin - h) is the same run with any taller pillar, which is
+    then not computed but recorded as "equivalent" to it. The margin: deltaf with
+    ``cohesive.activation = "always"`` (the law acts within deltaf of the surface); else
+    deltaf / 10 (only a touching point bonds, and contact acts at negative gaps only: the
+    margin keeps the path between accepted steps off the plane too). Heights run from the
+    shortest up, one pass each, for the spacings and meshes not settled yet."""
+    folder = runs / f"{cell}-{'-'.join(map(str, meshes))}-{reading}-{preset}"
     folder.mkdir(parents=True, exist_ok=True)
     study = folder / "study.toml"
     study.write_text(study_toml(reading, preset, meshes, cell))
-    rows = sweep(study, folder, workers=workers)
+    cases = load_study(study, folder)
+    cohesive = Config.from_toml(cases[0].config_toml).cohesive
+    margin = cohesive.deltaf if cohesive.activation == "always" else cohesive.deltaf / 10
+    ladders: dict[tuple, list] = {}
+    for case in cases:  # the heights of one spacing and mesh, shortest first
+        key = (case.values["geometry.spacing"], case.values["mesh.elements_per_radius"])
+        ladders.setdefault(key, []).append(case)
+    for ladder in ladders.values():
+        ladder.sort(key=lambda c: c.values["geometry.pillar_height"])
+    pending = {key: 0 for key in ladders} if reuse else None
+    done: dict[int, dict] = {}
+    while pending is None or pending:
+        only = None if pending is None else {ladders[k][i].number for k, i in pending.items()}
+        for row in sweep(study, folder, workers=workers, only=only):
+            if only is None or row["case"] in only:
+                path = folder / row["file"]
+                ok = row["status"] != "failed" and path.exists()
+                done[row["case"]] = _run_figures(row, path) if ok else row
+        if pending is None:
+            break
+        later = {}
+        for key, i in pending.items():
+            case = ladders[key][i]
+            row = done[case.number]
+            height = case.values["geometry.pillar_height"]
+            if row.get("reason") == "separated" and row["lowest_z"] > margin - height:
+                for taller in ladders[key][i + 1:]:
+                    done[taller.number] = row | taller.values | {
+                        "case": taller.number, "status": "equivalent", "same_as": case.number}
+            elif i + 1 < len(ladders[key]):
+                later[key] = i + 1
+        pending = later
+    rows = [done[c.number] for c in cases]
     for row in rows:
         row["reading"], row["preset"] = reading, preset
-        path = folder / row["file"]
-        if row["status"] != "failed" and path.exists():
-            h = open_history(path)
-            row["contact_max"] = float(max(h.history["contact_area"]))
-            row["jumps"] = int(sum(h.history["jump"]))
-            row["path"] = str(path)
     return rows
 
 
@@ -96,19 +145,20 @@ def summarise(rows: list[dict]) -> list[dict]:
             "S_std": statistics.stdev(S) if len(S) > 1 else 0.0,
             "contact": contact, "backing": contact > BACKING * math.pi * RADIUS**2,
             "jumps": sum(r.get("jumps", 0) for r in ok),
-            "wall": sum(float(r["wall_time_total"] or 0) for r in ok),
+            "computed": sum(r["status"] != "equivalent" for r in rs),
+            "wall": sum(float(r["wall_time_total"] or 0) for r in ok if r["status"] != "equivalent"),
         })
     return out
 
 
 def table(summary: list[dict]) -> str:
-    lines = ["| reading | preset | config | s (mm) | h/2r | runs finished | pull-off per pillar (mN) "
+    lines = ["| reading | preset | config | s (mm) | h/2r | runs finished (computed) | pull-off per pillar (mN) "
              "| apparent stress (kPa) | contact at max compression (mm^2) | backing touched | jumps |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in summary:
         lines.append(
             f"| {r['reading']} | {r['preset']} | {r['config']} | {r['spacing']:g} | {r['height'] / (2 * RADIUS):g} | "
-            f"{r['finished']}/{r['runs']} | {1e3 * r['F_mean']:.4f} ± {1e3 * r['F_std']:.4f} | "
+            f"{r['finished']}/{r['runs']} ({r['computed']}) | {1e3 * r['F_mean']:.4f} ± {1e3 * r['F_std']:.4f} | "
             f"{1e3 * r['S_mean']:.3f} ± {1e3 * r['S_std']:.3f} | {r['contact']:.4f} | "
             f"{'yes' if r['backing'] else 'no'} | {r['jumps']} |")
     return "\n".join(lines)
@@ -182,24 +232,42 @@ def main(argv=None) -> dict:
     parser.add_argument("--presets", default="czm3")
     parser.add_argument("--readings", default="gap")
     parser.add_argument("--workers", type=int)
+    parser.add_argument("--all", action="store_true",
+                        help="compute every case, also those equivalent to a shorter pillar")
+    parser.add_argument("--runs", type=pathlib.Path, default=RUNS, help="folder of the run files")
     args = parser.parse_args(argv)
     cell, meshes = ("wedge", (4,)) if args.fast else ("wedge", (6, 8, 10))
     t0 = time.perf_counter()
     rows = []
     for reading in args.readings.split(","):
         for preset in args.presets.split(","):
-            rows += run_group(reading, preset, meshes, cell, args.workers)
+            rows += run_group(reading, preset, meshes, cell, args.workers, reuse=not args.all,
+                              runs=args.runs)
     wall = time.perf_counter() - t0
+    check = None
+    equivalent = [r for r in rows if r["status"] == "equivalent"]
+    if args.fast and equivalent:
+        # one equivalent case computed after all: the reuse must give exactly its run
+        r = equivalent[-1]
+        folder = args.runs / f"{cell}-{'-'.join(map(str, meshes))}-{r['reading']}-{r['preset']}"
+        direct = {x["case"]: x for x in sweep(folder / "study.toml", folder, only={r["case"]})}[r["case"]]
+        check = {"case": r["case"], "same_as": r["same_as"], "direct": direct.get("pull_off_force"),
+                 "reused": r["pull_off_force"], "direct_reason": direct.get("reason")}
     summary = summarise(rows)
     text = table(summary)
     failed = [r for r in rows if r["status"] == "failed" or r.get("reason") != "separated"]
-    walls = sorted(float(r["wall_time_total"]) for r in rows if r.get("wall_time_total"))
-    median = walls[len(walls) // 2] if walls else math.nan
-    lines = [f"{len(rows)} runs ({cell}, meshes {', '.join(map(str, meshes))} el/r), "
-             f"{len(rows) - len(failed)} separated, {len(failed)} not; sweep wall time {wall:.0f} s, "
-             f"median run {median:.1f} s (one NGSolve thread per run, two runs at a time)."]
-    for r in failed:
-        lines.append(f"- not separated: case {r['case']} {r.get('file')}: {r.get('reason')}")
+    computed = [r for r in rows if r["status"] != "equivalent"]
+    walls = sorted(float(r["wall_time_total"]) for r in computed if r.get("wall_time_total"))
+    median = statistics.median(walls) if walls else math.nan
+    lines = [f"{len(rows)} cases ({cell}, meshes {', '.join(map(str, meshes))} el/r), "
+             f"{len(rows) - len(failed)} separated, {len(failed)} not; {len(computed)} computed, "
+             f"{len(equivalent)} equivalent to the run of a shorter pillar (the substrate stayed off "
+             f"that run's backing plane: the same run); run time {sum(walls):.0f} s "
+             f"in all, median run {median:.1f} s; this invocation's wall time {wall:.0f} s (one "
+             f"NGSolve thread per run, two runs at a time; runs found finished are not run again)."]
+    if check:
+        lines.append(f"- reuse checked: case {check['case']} computed directly gives "
+                     f"{check['direct']!r} N, its equivalent (case {check['same_as']}) {check['reused']!r} N")
     print(text)
     print("\n".join(lines))
     OUT.mkdir(exist_ok=True)
@@ -211,7 +279,8 @@ def main(argv=None) -> dict:
     (OUT / "parametric.md").write_text(
         "# Parametric study (Table 2)\n\n" + "\n".join(lines) + "\n\n" + text + "\n\n"
         + "\n".join(f"![{k}]({pathlib.Path(v).name})" for k, v in files.items()) + "\n")
-    return {"rows": rows, "summary": summary, "wall": wall, "files": files, "failed": failed}
+    return {"rows": rows, "summary": summary, "wall": wall, "files": files, "failed": failed,
+            "check": check, "computed": len(computed)}
 
 
 if __name__ == "__main__":

@@ -121,6 +121,43 @@ def test_energy_balance_before_first_jump(run):
         assert abs(r.external_work - stored) < 5e-3 * h[peak].external_work, r
 
 
+def test_lowest_point_of_the_substrate(run):
+    """The substrate bulges down between the pillars under compression (incompressible: what
+    the pillar pushes up goes round it), never through the backing plane z = -h, and is back at
+    translated with the grip once separated (stress free: every point moved by d)."""
+    _, sim = run
+    h = sim.result.history
+    low = np.array([r.lowest_z for r in h])
+    height = sim.config.geometry.pillar_height
+    assert np.all(np.isfinite(low))
+    k = min(range(len(h)), key=lambda i: h[i].force)  # the largest compression
+    assert -height < low[k] < -1e-4
+    assert low.min() > -height
+    assert low[-1] == pytest.approx(h[-1].displacement, abs=1e-6)
+
+
+def test_resume_adds_a_later_column(run, tmp_path):
+    """An unfinished file written before a history column existed (lowest_z, removed here)
+    resumes: the column is added, NaN in the rows kept, measured in the steps run again."""
+    from ngrve.simulate import resume
+
+    path, sim = run
+    part = tmp_path / "old.h5.part"
+    shutil.copy(path, part)
+    with h5py.File(part, "r+") as f:
+        del f["history/lowest_z"]
+        del f["summary"]
+        f.attrs["complete"] = 0
+        steps = sorted(int(k) for k in f["snapshots"])
+        for k in steps[-2:]:  # the last snapshots lost: the tail is run again
+            del f[f"snapshots/{k:04d}"]
+    kept = steps[-3] + 1
+    again = resume(tmp_path / "old.h5")
+    assert again.result.completed
+    low = open_history(tmp_path / "old.h5").history["lowest_z"]
+    assert np.all(np.isnan(low[:kept])) and np.all(np.isfinite(low[kept:])) and len(low) > kept
+
+
 def test_sigkill_mid_retract_then_resume(run, tmp_path):
     """SIGKILL during the retract branch leaves a .part file that h5py opens, with complete = 0
     and the rows of the steps done; --resume ends with the pull-off of the uninterrupted run

@@ -101,9 +101,16 @@ def test_parametric_fast():
     (measured 2.9% at 4 el/r, 1.8% between the means over 6/8/10 el/r)
     and not on the height, and the apparent stress falls with spacing. (The paper's "lower
     pull-off at s = 0.128 than at 0.256" is not asserted: measured at 4/6/8/10 el/r the
-    0.128 - 0.256 difference is -2.8% / -0.8% / +1.4% / +2.1%, the sign of the mesh.)"""
+    0.128 - 0.256 difference is -2.8% / -0.8% / +1.4% / +2.1%, the sign of the mesh.)
+    Cases equivalent to the run of a shorter pillar (its substrate stayed off its backing
+    plane) are not computed; the one computed after all to check gives its equivalent's pull-off
+    to the last digit."""
     report = _load("parametric").main(["--fast"])
     assert not report["failed"], report["failed"]
+    check = report["check"]
+    assert check["direct_reason"] == "separated"
+    assert check["direct"] == pytest.approx(check["reused"], rel=1e-12)
+    assert report["computed"] <= 6  # h/2r = 1 never touches: s = 0.128, 0.256, 0.512 reused
     by = {r["config"]: r for r in report["summary"]}
     assert len(by) == 9
     assert [c for c, r in by.items() if r["backing"]] == [7]

@@ -178,3 +178,20 @@ def test_changed_study_refuses_stale_files(tmp_path):
     again = sweep(_study(tmp_path, '[vary]\n"geometry.spacing" = [0.256]\n'), tmp_path / "moved", workers=1)
     assert again[0]["status"] == "skipped"
     assert again[0]["pull_off_force"] == first[0]["pull_off_force"]
+
+
+def test_only_selected_cases_run(tmp_path):
+    """``only`` runs the cases named; the index lists the others, finished ("skipped", with
+    their figures) or "not run"; a case number the study has not is refused before any run."""
+    study = _study(tmp_path, '[vary]\n"geometry.spacing" = [0.256, 0.512]\n')
+    folder = tmp_path / "out"
+    with pytest.raises(ConfigError, match="only: no case 3"):
+        sweep(study, folder, workers=1, only={3})
+    first = sweep(study, folder, workers=1, only={2})
+    assert [r["status"] for r in first] == ["not run", "done"]
+    assert not (folder / "case-001.h5").exists()
+    second = sweep(study, folder, workers=1, only={1})
+    assert [r["status"] for r in second] == ["done", "skipped"]
+    assert second[1]["pull_off_force"] == first[1]["pull_off_force"]
+    with open(folder / "index.csv") as f:
+        assert [r["status"] for r in csv.DictReader(f)] == ["done", "skipped"]
