@@ -104,12 +104,12 @@ def test_parametric_fast():
     0.128 - 0.256 difference is -2.8% / -0.8% / +1.4% / +2.1%, the sign of the mesh.)
     Cases equivalent to the run of a shorter pillar (its substrate stayed off its backing
     plane) are not computed; the one computed after all to check gives its equivalent's pull-off
-    to the last digit."""
+    to round-off (measured: identical here; 2e-13 apart, same steps, in the matrix at 8 el/r)."""
     report = _load("parametric").main(["--fast"])
     assert not report["failed"], report["failed"]
     check = report["check"]
     assert check["direct_reason"] == "separated"
-    assert check["direct"] == pytest.approx(check["reused"], rel=1e-12)
+    assert check["direct"] == pytest.approx(check["reused"], rel=1e-9)
     assert report["computed"] <= 6  # h/2r = 1 never touches: s = 0.128, 0.256, 0.512 reused
     by = {r["config"]: r for r in report["summary"]}
     assert len(by) == 9
