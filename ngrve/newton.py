@@ -49,10 +49,15 @@ class DirectSolver:
 
     ``inverse="auto"`` tries sparsecholesky (fastest on the symmetric indefinite Taylor-Hood
     tangents when it works; being an LDL^T without pivoting it can meet a zero pivot), then
-    pardiso (needs the ``fast`` extra, mkl), then umfpack, and keeps the first that succeeds.
-    A solve counts as failed when it raises, gives non-finite values, or leaves a relative
-    linear residual above ``check_tol``.
+    pardiso (needs the ``fast`` extra, mkl), then umfpack. A solve counts as failed when it
+    raises, gives non-finite values, or leaves a relative linear residual above ``check_tol``.
+    A solver that failed is passed over for the next RETRY_AFTER factorisations, twice as many
+    after each further failure (and RETRY_AFTER again after a success), then tried again: one
+    near-singular tangent (an unstable detachment) does not leave the rest of the run on the
+    slowest solver. The last candidate is never passed over.
     """
+
+    RETRY_AFTER = 4
 
     def __init__(self, inverse: str = "auto", check_tol: float = 1e-6):
         if inverse != "auto" and inverse not in INVERSES:
@@ -61,12 +66,17 @@ class DirectSolver:
         self.check_tol = check_tol
         self.factorizations = 0
         self.kept = None  # a checked inverse kept for tangent reuse (see the module docstring)
+        self.last = ""  # the solver of the last successful factorisation
+        self.used = {name: 0 for name in self.candidates}  # successful factorisations per solver
+        self._skip = {name: 0 for name in self.candidates}  # factorisations still to pass over
+        self._backoff = {name: self.RETRY_AFTER for name in self.candidates}
         # wall time (s) spent per kind of work, for benchmarks
         self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
 
     @property
     def name(self) -> str:
-        return self.candidates[0]
+        """The solver most used so far (the first candidate before any factorisation)."""
+        return max(self.candidates, key=lambda n: self.used[n]) if self.last else self.candidates[0]
 
     def solve(self, mat, freedofs, rhs, out) -> bool:
         """out <- K^-1 rhs on the free DOFs; False if every candidate failed. The inverse is
@@ -85,8 +95,10 @@ class DirectSolver:
         ``out`` <- K^-1 ``rhs`` (the solve that checks it); None if every candidate failed."""
         free = np.array(list(freedofs), dtype=bool)
         check = rhs.CreateVector()
-        while self.candidates:
-            name = self.candidates[0]
+        for name in self.candidates:
+            if self._skip[name] > 0 and name != self.candidates[-1]:
+                self._skip[name] -= 1
+                continue
             try:
                 t0 = time.perf_counter()
                 inv = mat.Inverse(freedofs, inverse=name)
@@ -100,13 +112,15 @@ class DirectSolver:
                     check.data = mat * out - rhs
                     c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
                     if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
+                        self.last = name
+                        self.used[name] += 1
+                        self._backoff[name] = self.RETRY_AFTER
                         return inv
                 log.info("direct solver %s gave an inaccurate solve; trying the next", name)
             except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
                 log.info("direct solver %s failed (%s); trying the next", name, exc)
-            if len(self.candidates) == 1:
-                return None
-            self.candidates.pop(0)
+            self._skip[name] = self._backoff[name]
+            self._backoff[name] *= 2
         return None
 
 
