@@ -137,7 +137,9 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         (mm^3; Verhoosel et al. 2009) | ``"riks"``: the Riks/Crisfield normal-plane constraint
         on the displacement DOFs about the last step's direction (mm).
     ``inverse = "auto"``
-        ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver.
+        ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver
+        (auto: the first of the three that solves a tangent accurately, per factorisation; one
+        that failed is tried again after 4, 8, 16, ... factorisations).
     ``compile = "auto"``
         ``"auto"`` (3D problems of 2500 DOFs or more: the bulk energy is compiled to machine
         code by NGSolve's ``Compile(realcompile=True)``, about 10 s once per process, and reused
