@@ -17,8 +17,9 @@ faces (3D) / edges (2D axisymmetric, coordinates (r, z) as (x, y)):
 edges (3D) / vertex (2D): ``rim`` the pillar rim(s) on the bottom face.
 
 One refinement knob: the element size ``rim_size`` h (mm) on the pillar tops and along the rim,
-i.e. ``pillar_radius / h`` elements along the pillar radius; away from the rim elements grow with
-Netgen's ``grading`` up to ``max_size``. The module knows nothing of physics.
+i.e. ``pillar_radius / h`` elements along the pillar radius, and on a collar of the backing face
+around each rim, out to r + 4 h (``collar_radius``), so that the rim is refined on both sides;
+away from the rim elements grow with Netgen's ``grading`` up to ``max_size``. The module knows nothing of physics.
 """
 
 from __future__ import annotations
@@ -115,11 +116,25 @@ def _pillar_discs(plane: PlaneCell, pillar_radius: float):
     return [occ.WorkPlane().Circle(*s.centre, pillar_radius).Face() for s in plane.sectors]
 
 
+COLLAR_WIDTH = 4  # rim sizes h
+
+
+def collar_radius(kind: str, pillar_radius: float, pitch: float, rim_size: float) -> float:
+    """Outer radius (mm) of the collar of element size h around each rim on the backing face:
+    r + 4 h, but at most half-way from the rim to the nearest cell side or neighbour's collar
+    (p/2 for the wedge and triangle, the rhombus' inscribed radius p sqrt(3)/4 for the periodic
+    cell, the cell radius R for the axisymmetric one)."""
+    room = {"periodic": pitch * math.sqrt(3) / 4, "axisym": axisym_cell_radius(pitch)}.get(kind, pitch / 2)
+    return min(pillar_radius + COLLAR_WIDTH * rim_size, 0.5 * (pillar_radius + room))
+
+
 def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
                 grading: float) -> CellGeometry:
     base = _polygon_face(plane.vertices)
     pillar_top = base * occ.Glue(_pillar_discs(plane, r))
-    solid = occ.Glue([base.Extrude(t), pillar_top]).solids[0]
+    rc = collar_radius(plane.kind, r, plane.pitch, h)
+    collar = base * occ.Glue(_pillar_discs(plane, rc))
+    solid = occ.Glue([base.Extrude(t), collar, pillar_top]).solids[0]
 
     n_sides = len(plane.vertices)
     normals = plane.side_normals
@@ -133,7 +148,7 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
         c = face.center
         if abs(c.z) < _TOL:
             face.name = "interface_pillar" if _inside_pillar(plane, r, face) else "interface_backing"
-            if face.name == "interface_pillar":
+            if _inside_pillar(plane, rc, face):  # the pillar top, or the collar around its rim
                 face.maxh = maxh(h, 3)
         elif abs(c.z - t) < _TOL:
             face.name = "grip"
@@ -161,7 +176,8 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
 
 
 def _inside_pillar(plane: PlaneCell, r: float, face) -> bool:
-    """A bottom face is a pillar top when all its vertices lie on or inside one pillar disc."""
+    """A bottom face lies inside the discs of radius ``r`` around the pillar centres (with r the
+    pillar radius: is a pillar top) when all its vertices lie on or inside one of them."""
     points = [(v.p.x, v.p.y) for v in face.vertices]
     return any(all(math.hypot(px - s.centre[0], py - s.centre[1]) < r * (1 + 1e-7) for px, py in points)
                for s in plane.sectors)
@@ -195,7 +211,7 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
     R = axisym_cell_radius(plane.pitch)
     if R <= r:
         raise ValueError(f"pitch: the axisymmetric cell radius {R:.6g} mm must exceed the pillar radius {r}")
-    collar = min(r + 4 * h, 0.5 * (r + R))
+    collar = collar_radius("axisym", r, plane.pitch, h)
     face = (occ.WorkPlane().MoveTo(0, 0).LineTo(r, 0).LineTo(collar, 0).LineTo(R, 0).LineTo(R, t)
             .LineTo(0, t).Close().Face())
     names = ["interface_pillar", "interface_backing", "interface_backing", "symmetry_0", "grip", "axis"]

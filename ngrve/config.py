@@ -85,7 +85,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
 
 ``[mesh]``
     ``elements_per_radius = 10.0``
-        > 0: elements along the pillar radius at the rim, h = pillar_radius / n.
+        > 0: elements along the pillar radius at the rim, h = pillar_radius / n (lattice cells:
+        size h on the pillar top and on a collar of the backing face out to r + 4 h).
     ``elements_in_cohesive_zone = 0.0``
         >= 0; 0 = not used. If > 0 it wins over ``elements_per_radius``, which is then
         ignored: h = l / n at the rim, with the cohesive-zone length l = E* w / sigma^2.

@@ -76,7 +76,7 @@ class DirectSolver:
     @property
     def name(self) -> str:
         """The solver most used so far (the first candidate before any factorisation)."""
-        return max(self.candidates, key=lambda n: self.used[n]) if self.last else self.candidates[0]
+        return max(self.candidates, key=lambda n: self.used[n]) if any(self.used.values()) else self.candidates[0]
 
     def solve(self, mat, freedofs, rhs, out) -> bool:
         """out <- K^-1 rhs on the free DOFs; False if every candidate failed. The inverse is

@@ -139,15 +139,13 @@ def run_case(case: Case) -> dict:
 
 def _run_case(case: Case) -> dict:
     from .history import part_path
-    from .results import open_history
     from .simulate import resume, simulate
 
-    row = {"case": case.number, **case.values, "file": os.path.basename(case.path)}
+    row = _row(case)
     try:
-        if os.path.exists(case.path) or os.path.exists(part_path(case.path)):
-            if not _same_run(open_history(case.path).config, Config.from_toml(case.config_toml)):
-                raise ConfigError("study", f"{case.path} holds a run of another config (the study "
-                                           "changed?): remove it or use another folder")
+        if (os.path.exists(case.path) or os.path.exists(part_path(case.path))) and _of_another_run(case):
+            raise ConfigError("study", f"{case.path} holds a run of another config (the study "
+                                       "changed?): remove it or use another folder")
         if os.path.exists(case.path):
             status = "skipped"
         elif os.path.exists(part_path(case.path)):
@@ -156,12 +154,30 @@ def _run_case(case: Case) -> dict:
         else:
             simulate(Config.from_toml(case.config_toml), command_line=f"ngrve sweep (case {case.number})")
             status = "done"
-        h = open_history(case.path)
-        row |= {"status": status, **{k: h.summary.get(k, "") for k in SUMMARY}}
+        row |= _summary(case, status)
     except Exception as exc:  # a failing case is recorded, the others go on
         log.warning("case %d failed: %s", case.number, exc)
         row |= {"status": "failed", "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
     return row
+
+
+def _row(case: Case) -> dict:
+    return {"case": case.number, **case.values, "file": os.path.basename(case.path)}
+
+
+def _of_another_run(case: Case) -> bool:
+    """Whether the file of ``case`` (finished or partial) holds a run of another config."""
+    from .results import open_history
+
+    return not _same_run(open_history(case.path).config, Config.from_toml(case.config_toml))
+
+
+def _summary(case: Case, status: str) -> dict:
+    """``status`` and the summary figures of the finished file of ``case``."""
+    from .results import open_history
+
+    h = open_history(case.path)
+    return {"status": status, **{k: h.summary.get(k, "") for k in SUMMARY}}
 
 
 SUMMARY = ("pull_off_force", "apparent_pull_off_stress", "pull_off_displacement",
@@ -180,14 +196,10 @@ def _is_dask_client(executor) -> bool:
 
 def _listed(case: Case) -> dict:
     """The index row of a case not selected to run: its finished file's summary, or "not run"."""
-    from .results import open_history
-
-    row = {"case": case.number, **case.values, "file": os.path.basename(case.path)}
+    row = _row(case)
     try:
-        if os.path.exists(case.path):
-            h = open_history(case.path)
-            if _same_run(h.config, Config.from_toml(case.config_toml)):
-                return row | {"status": "skipped", **{k: h.summary.get(k, "") for k in SUMMARY}}
+        if os.path.exists(case.path) and not _of_another_run(case):
+            return row | _summary(case, "skipped")
     except Exception as exc:  # listed as not run, with the reason
         return row | {"status": "not run", "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
     return row | {"status": "not run"}
@@ -212,28 +224,27 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
         remote = workers is None
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    cases = load_study(study, folder)
+    every = load_study(study, folder)
     if only is not None:
-        unknown = set(only) - {c.number for c in cases}
+        unknown = set(only) - {c.number for c in every}
         if unknown:
-            raise ConfigError("only", f"no case {min(unknown)} in the study (cases 1 to {len(cases)})")
-    every = cases
+            raise ConfigError("only", f"no case {min(unknown)} in the study (cases 1 to {len(every)})")
     rows = [_listed(c) for c in every if only is not None and c.number not in only]
-    cases = [c for c in every if only is None or c.number in only]
+    selected = [c for c in every if only is None or c.number in only]
     cores = os.cpu_count() or 1
     threads = Config.from_toml(every[0].config_toml).solver.threads
     if workers is None:
-        workers = _default_workers(threads, max(1, len(cases)), cores)
+        workers = _default_workers(threads, max(1, len(selected)), cores)
     if threads == 0 and not remote:  # share the cores between the workers
         per = max(1, cores // workers)
-        cases = [Case(c.number, c.values, _with_threads(c.config_toml, per), c.path) for c in cases]
+        selected = [Case(c.number, c.values, _with_threads(c.config_toml, per), c.path) for c in selected]
     own = executor is None
     # spawn, not fork: a forked child of a process whose NGSolve task manager has run
     # inherits its locks and can hang
     executor = executor or ProcessPoolExecutor(max_workers=workers,
                                                mp_context=multiprocessing.get_context("spawn"))
     try:
-        for row in executor.map(run_case, cases):
+        for row in executor.map(run_case, selected):
             rows.append(row)
             if progress:
                 progress(row)

@@ -3,18 +3,17 @@
     python studies/speed_accuracy.py [--fast]
 
 Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
-wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6, 8, 10
-elements along the pillar radius, the triangle (1/2 pillar, the paper's RVE) and periodic (one
-pillar) cells at 4 (same force per pillar, more DOFs: what the exact symmetry cell saves), and
-the axisymmetric cell of equal area (an approximation) at 5, 10, 20, 40 with P2/P1 and at 5,
-10, 20 with P3/P2 elements. (The wedge at 20 el/r, 7732 DOFs, passed its peak, 0.18451 mN,
-and then accepted no step for 12 minutes after step 153, d = 0.0488 mm: killed, not charted.)
+wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6,
+7.071, 8, 10 and 14.142 elements along the pillar radius (5, 7.071, 10, 14.142 grow by sqrt 2),
+the triangle (1/2 pillar, the paper's RVE) and periodic (one pillar) cells at 4 (same force per
+pillar, more DOFs: what the exact symmetry cell saves), and the axisymmetric cell of equal area
+(an approximation) at 5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements.
 
-References by Richardson extrapolation from each family's three finest levels of ratio 2,
-F_ref = F_3 + (F_3 - F_2) / (2^p - 1), p = log2((F_1 - F_2) / (F_2 - F_3)) (when the
-differences shrink monotonically; otherwise the finest run is the reference and the table
-says so): the hexagonal cells share the wedge's (they agree to 1e-6), the axisymmetric cell has
-its own, and its distance from the hexagonal reference is the error of the axisymmetric
+References by Richardson extrapolation from each family's three finest levels that grow by one
+ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F_2) / (F_2 - F_3))
+(when the differences shrink monotonically; otherwise the finest run is the reference and the
+table says so): the hexagonal cells share the wedge's (they agree to 1e-6), the axisymmetric
+cell has its own, and its distance from the hexagonal reference is the error of the axisymmetric
 approximation. Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and
 speed_accuracy.png (error against wall time; wall time against DOFs).
 ``--fast`` (CI): axisymmetric P2 at 5, 10, 20 and the wedge at 4.
@@ -32,7 +31,8 @@ from ngrve.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-FULL = ([("wedge", 2, n) for n in (4, 5, 6, 8, 10)] + [("triangle", 2, 4), ("periodic", 2, 4)]
+ROOT2 = round(math.sqrt(2), 4)
+FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * ROOT2, 3), 8, 10, round(10 * ROOT2, 3))] + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
 
@@ -60,20 +60,23 @@ def run(cell: str, order: int, n: int, reuse: bool = False) -> dict:
             "factorizations": r.factorizations, "wall": time.perf_counter() - t0}
 
 
-def richardson(levels: list[tuple[int, float]]) -> tuple[float, float | None, str]:
-    """(reference, observed order or None, how) from (n, F) levels; uses the three finest with
-    n doubling."""
+def richardson(levels: list[tuple[float, float]]) -> tuple[float, float | None, str]:
+    """(reference, observed order or None, how) from (n, F) levels; uses the three finest whose
+    n grow by one ratio q (2, or sqrt 2): F_ref = F_3 + (F_3 - F_2) / (q^p - 1) with
+    q^p = (F_1 - F_2) / (F_2 - F_3)."""
     levels = sorted(levels)
     for k in range(len(levels) - 1, 1, -1):
         (n1, F1), (n2, F2), (n3, F3) = levels[k - 2], levels[k - 1], levels[k]
-        if n2 == 2 * n1 and n3 == 2 * n2:
+        q = n3 / n2
+        if q > 1.3 and abs(n2 / n1 / q - 1) < 1e-3:
             d12, d23 = F1 - F2, F2 - F3
             if d12 * d23 > 0 and abs(d23) < abs(d12):
-                p = math.log2(d12 / d23)
-                return F3 + (F3 - F2) / (2**p - 1), p, f"Richardson from {n1}/{n2}/{n3} el/r, p = {p:.2f}"
-            return F3, None, f"finest ({n3} el/r; {n1}/{n2}/{n3} do not converge monotonically)"
+                p = math.log(d12 / d23) / math.log(q)
+                return (F3 + (F3 - F2) / (q**p - 1), p,
+                        f"Richardson from {n1:g}/{n2:g}/{n3:g} el/r, p = {p:.2f}")
+            return F3, None, f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} do not converge monotonically)"
     n, F = levels[-1]
-    return F, None, f"finest ({n} el/r)"
+    return F, None, f"finest ({n:g} el/r)"
 
 
 def main(argv=None) -> dict:
@@ -104,7 +107,7 @@ def main(argv=None) -> dict:
     lines = ["| cell | order | el/r | DOFs | pull-off (mN) | error vs its reference | vs hexagonal reference "
              "| steps | Newton | factorisations | wall s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['cell']} | P{r['order']} | {r['n']} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
+        lines.append(f"| {r['cell']} | P{r['order']} | {r['n']:g} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
                      f"{100 * r['error']:.2f}% | {100 * r['error_vs_hexagonal']:.2f}% | {r['steps']} | "
                      f"{r['newton']} | {r['factorizations']} | {r['wall']:.1f} |")
     lines += [""] + [f"- reference {k}: {1e3 * v[0]:.5f} mN ({v[2]})" for k, v in refs.items()]
@@ -147,7 +150,7 @@ def figure(rows) -> None:
         label = f"{cell} P{order}"
         a1.plot([r["wall"] for r in sel], [max(100 * r["error"], 1e-4) for r in sel], "o-", label=label)
         for r in sel:
-            a1.annotate(str(r["n"]), (r["wall"], max(100 * r["error"], 1e-4)), fontsize=7)
+            a1.annotate(f"{r['n']:g}", (r["wall"], max(100 * r["error"], 1e-4)), fontsize=7)
         a2.plot([r["dofs"] for r in sel], [r["wall"] for r in sel], "o-", label=label)
     a1.set_xscale("log"); a1.set_yscale("log")
     a1.set_xlabel("wall time (s)"); a1.set_ylabel("error of the pull-off vs reference (%)")

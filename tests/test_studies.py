@@ -196,6 +196,22 @@ def test_rve_verification_fast():
     assert f8["czm1 vs czm2"] > 3 * f8["czm3 vs czm4"]
 
 
+def test_richardson_recovers_a_power_law():
+    """F = F_inf + C n^-p sampled on levels that grow by 2 or by sqrt 2: the extrapolation gives
+    F_inf back to 1e-9 and p to 1e-6 from the three finest levels of one ratio (a level off the
+    ratio is not used); on the study's rounded levels 5, 7.071, 10, 14.142 (ratio sqrt 2 to 2e-5)
+    F_inf to 1e-5; a sequence that does not converge monotonically falls back to the finest."""
+    richardson = _load("speed_accuracy").richardson
+    r2 = 2 ** 0.5
+    for levels, tol in (([5, 10, 20, 40], 1e-9), ([4, 5, 5 * r2, 10, 10 * r2], 1e-9),
+                        ([4, 5, 7.071, 10, 14.142], 1e-5)):
+        F = [(n, 0.185 + 0.03 * n ** -1.5) for n in levels]
+        ref, p, how = richardson(F + [(6, 0.3)])  # 6: off the ratio, unused
+        assert ref == pytest.approx(0.185, rel=tol) and p == pytest.approx(1.5, rel=1e3 * tol), how
+    ref, p, how = richardson([(5, 0.19), (7.071, 0.18), (10, 0.185), (14.142, 0.183)])
+    assert p is None and ref == 0.183 and "monotonically" in how
+
+
 def test_speed_accuracy_fast():
     """Axisymmetric P2 at 5, 10, 20 el/r and the wedge at 4 (about 25 s): the errors against the
     Richardson reference fall with the mesh (measured 6.2%, 1.5%, 0.4%, p = 2.0 from these
