@@ -9,7 +9,8 @@ they are), then writes studies/REPORT.md: what the paper states next to what eac
 measured, with the tables the studies wrote under studies/out/ and their figures copied to
 studies/report/. ``--collect`` only re-assembles the report
 from the outputs already there; a study with no output there keeps its section of the earlier
-report, marked as kept. Prints the wall time of each study.
+report, marked as kept. The report ends with the project's performance targets, measured from
+those outputs (``targets``). Prints the wall time of each study.
 """
 
 from __future__ import annotations
@@ -66,6 +67,46 @@ def _sections(report: str) -> dict[str, str]:
     return out
 
 
+def targets(out: pathlib.Path = OUT) -> str:
+    """The performance targets of the project (27-run parametric study under 10 min, nominal run
+    at 10 el/r under 30 s, its error against the extrapolated reference under 1%), measured
+    from the outputs under ``out``: the parametric group czm3 / gap reading (wall time from the
+    first of its runs starting to the last finishing, in the sweep that computed them), the
+    speed_accuracy wedge 10 el/r run and that study's hexagonal reference."""
+    import os
+    import re
+
+    from ngrve.results import open_history
+
+    rows = []
+    group = sorted((out / "parametric" / "wedge-6-8-10-gap-czm3").glob("case-*.h5"))
+    if group:
+        spans = [(os.path.getmtime(f), float(open_history(f).summary.get("wall_time_total", 0))) for f in group]
+        wall = max(e for e, _ in spans) - min(e - w for e, w in spans)
+        rows.append(f"| Table 2 study (27 runs, czm3, gap reading, 6/8/10 el/r) | under 10 min | "
+                    f"{wall / 60:.1f} min ({len(group)} computed, {27 - len(group)} equivalent; "
+                    f"{sum(w for _, w in spans):.0f} s of run time, two runs at a time) | "
+                    f"{'yes' if wall < 600 else 'no'} |")
+    run = out / "speed_accuracy" / "wedge-p2-10.h5"
+    md = out / "speed_accuracy.md"
+    if run.exists() and md.exists():
+        h = open_history(run)
+        wall = float(h.summary["wall_time_total"])
+        rows.append(f"| nominal run, wedge 10 el/r ({int(h.summary['dofs'])} DOFs) | under 30 s | "
+                    f"{wall:.1f} s (compilation included) | {'yes' if wall < 30 else 'no'} |")
+        ref = re.search(r"- reference hexagonal: ([0-9.]+) mN \((.*)\)", md.read_text())
+        if ref:
+            error = abs(1e3 * h.pull_off_force / float(ref.group(1)) - 1)
+            extrapolated = ref.group(2).startswith("Richardson")
+            rows.append(f"| its error against the extrapolated reference | under 1% | {100 * error:.2f}% "
+                        f"against {ref.group(1)} mN ({ref.group(2)}) | "
+                        f"{'yes' if error < 0.01 and extrapolated else 'no extrapolation' if error < 0.01 else 'no'} |")
+    if not rows:
+        return ""
+    return ("## Performance targets\n\n**ngrve.** Measured on this machine by the runs above.\n\n"
+            "| target | asked | measured | met |\n|---|---|---|---|\n" + "\n".join(rows) + "\n")
+
+
 def _load(name):
     spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
@@ -119,6 +160,10 @@ def main(argv=None) -> dict:
                 shutil.copy(OUT / png, figures_dir / pathlib.Path(png).name)
         body = re.sub(r"\]\(([^)]+\.png)\)", lambda m: f"](report/{pathlib.Path(m.group(1)).name})", body)
         parts.append(f"## {title}\n\n" + (f"**Paper.** {paper}\n\n" if paper else "") + f"**ngrve.**{body}")
+    if section := targets():
+        parts.append(section)
+    elif "Performance targets" in previous:
+        parts.append(previous["Performance targets"])
     report = "\n".join(parts)
     args.output.write_text(report)
     return {"times": times, "report": str(args.output), "figures": sorted(p.name for p in figures_dir.glob("*.png"))}
