@@ -81,7 +81,8 @@ def targets(out: pathlib.Path = OUT) -> str:
     rows = []
     group = sorted((out / "parametric" / "wedge-6-8-10-gap-czm3").glob("case-*.h5"))
     if group:
-        spans = [(os.path.getmtime(f), float(open_history(f).summary.get("wall_time_total", 0))) for f in group]
+        spans = [(os.path.getmtime(f), float(open_history(f).summary.get("wall_time_total", 0)))
+                 for f in group]
         wall = max(e for e, _ in spans) - min(e - w for e, w in spans)
         rows.append(f"| Table 2 study (27 runs, czm3, gap reading, 6/8/10 el/r) | under 10 min | "
                     f"{wall / 60:.1f} min ({len(group)} computed, {27 - len(group)} equivalent; "
@@ -98,9 +99,9 @@ def targets(out: pathlib.Path = OUT) -> str:
         if ref:
             error = abs(1e3 * h.pull_off_force / float(ref.group(1)) - 1)
             extrapolated = ref.group(2).startswith("Richardson")
+            met = "no" if error >= 0.01 else "yes" if extrapolated else "no extrapolation"
             rows.append(f"| its error against the extrapolated reference | under 1% | {100 * error:.2f}% "
-                        f"against {ref.group(1)} mN ({ref.group(2)}) | "
-                        f"{'yes' if error < 0.01 and extrapolated else 'no extrapolation' if error < 0.01 else 'no'} |")
+                        f"against {ref.group(1)} mN ({ref.group(2)}) | {met} |")
     if not rows:
         return ""
     return ("## Performance targets\n\n**ngrve.** Measured on this machine by the runs above.\n\n"

@@ -14,8 +14,9 @@ ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F
 (when the differences shrink monotonically; otherwise the finest run is the reference and the
 table says so): the hexagonal cells share the wedge's (exact cells: the same force per pillar
 up to their own meshes' error), the axisymmetric cell has its own, and its distance from the
-hexagonal reference is the error of the axisymmetric approximation. Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and
-speed_accuracy.png (error against wall time; wall time against DOFs).
+hexagonal reference is the error of the axisymmetric approximation. Errors are
+|F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and speed_accuracy.png (error against
+wall time; wall time against DOFs).
 ``--fast`` (CI): axisymmetric P2 at 5, 10, 20 and the wedge at 4.
 """
 
@@ -31,8 +32,8 @@ from ngrve.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-ROOT2 = round(math.sqrt(2), 4)
-FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * ROOT2, 3), 8, 10, round(10 * ROOT2, 3))] + [("triangle", 2, 4), ("periodic", 2, 4)]
+FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3))]
+        + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
 
