@@ -185,11 +185,12 @@ def _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reus
                 break
         else:
             linear.solve_kept(R, a)
-        if getattr(linear, "kept_border", (None,))[0] is not linear.kept:
-            # b for this tangent: form.mat is the matrix the kept inverse was factorised from
+        if linear.kept_border[0] != linear.factorizations:
+            # b for this tangent (the factorisation count names it: a refactorisation in place
+            # keeps the inverse object); form.mat is the matrix it was factorised from
             Ke.data = p.form.mat * e
             b.data = -1.0 * (linear.kept * Ke)
-            linear.kept_border = (linear.kept, b.CreateVector())
+            linear.kept_border = (linear.factorizations, b.CreateVector())
             linear.kept_border[1].data = b
         else:
             b.data = linear.kept_border[1]

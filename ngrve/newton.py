@@ -55,6 +55,13 @@ class DirectSolver:
     after each further failure (and RETRY_AFTER again after a success), then tried again: one
     near-singular tangent (an unstable detachment) does not leave the rest of the run on the
     slowest solver. The last candidate is never passed over.
+
+    Each solver's factorisation object is kept and refactorised in place (``Update()``) when the
+    next tangent is the same matrix on the same free DOFs (the sparsity pattern is that of the
+    form, fixed for a run): the fill-reducing ordering and symbolic analysis are then done once
+    per run, not once per tangent (nominal wedge, 3813 DOFs, 2 threads: sparsecholesky 18 ms
+    against 30 ms a tangent, pardiso 20 ms against 86 ms). A factorisation that raises is
+    dropped and made afresh next time.
     """
 
     RETRY_AFTER = 4
@@ -66,10 +73,14 @@ class DirectSolver:
         self.check_tol = check_tol
         self.factorizations = 0
         self.kept = None  # a checked inverse kept for tangent reuse (see the module docstring)
+        # (factorisation count, vector) solved with the kept inverse by a caller (arclength)
+        self.kept_border: tuple = (-1, None)
         self.last = ""  # the solver of the last successful factorisation
         self.used = {name: 0 for name in self.candidates}  # successful factorisations per solver
         self._skip = {name: 0 for name in self.candidates}  # factorisations still to pass over
         self._backoff = {name: self.RETRY_AFTER for name in self.candidates}
+        # per solver: (matrix, free-DOF mask, factorisation) to refactorise in place
+        self._factorizations: dict[str, tuple] = {}
         # wall time (s) spent per kind of work, for benchmarks
         self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
 
@@ -101,7 +112,7 @@ class DirectSolver:
                 continue
             try:
                 t0 = time.perf_counter()
-                inv = mat.Inverse(freedofs, inverse=name)
+                inv = self._factorise(name, mat, freedofs, free)
                 t1 = time.perf_counter()
                 self.factorizations += 1
                 out.data = inv * rhs
@@ -119,9 +130,21 @@ class DirectSolver:
                 log.info("direct solver %s gave an inaccurate solve; trying the next", name)
             except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
                 log.info("direct solver %s failed (%s); trying the next", name, exc)
+                self._factorizations.pop(name, None)
             self._skip[name] = self._backoff[name]
             self._backoff[name] *= 2
         return None
+
+    def _factorise(self, name, mat, freedofs, free: np.ndarray):
+        """The factorisation of ``mat`` by solver ``name``: the kept one refactorised in place if
+        it was made for this matrix and these free DOFs, else a new one (then kept)."""
+        kept = self._factorizations.get(name)
+        if kept is not None and kept[0] is mat and np.array_equal(kept[1], free):
+            kept[2].Update()
+            return kept[2]
+        inv = mat.Inverse(freedofs, inverse=name)
+        self._factorizations[name] = (mat, free, inv)
+        return inv
 
 
 def dof_weights(space, scales: dict[int, float]) -> np.ndarray:

@@ -51,4 +51,30 @@ def test_failed_solver_is_tried_again_after_a_backoff():
     fallback = [name != "sparsecholesky" for name in used]
     # attempt 1 fails; 4 passed over; attempt 2 (factorisation 6) fails; 8 passed over
     assert fallback == [True] * 14 + [False] * 2
-    assert flaky.calls == 4 and linear.name != "sparsecholesky"  # the most used
+    # sparsecholesky tried 4 times: 3 factorisations made afresh (the two that failed are
+    # dropped), the 4th the 3rd's refactorised in place
+    assert flaky.calls == 3 and linear.name != "sparsecholesky"  # the most used
+
+
+def test_refactorisation_in_place_solves_the_new_values():
+    """A second tangent of the same matrix (same pattern, new values) is factorised by updating
+    the kept factorisation: the same inverse object, and the exact solve of the new values (a
+    stale factorisation would give the old solution, 4x off here)."""
+    mesh = ng.Mesh(unit_square.GenerateMesh(maxh=0.3))
+    fes = ng.H1(mesh, order=2, dirichlet="left")
+    u, v = fes.TnT()
+    c = ng.Parameter(1.0)
+    a = ng.BilinearForm(ng.grad(u) * ng.grad(v) * ng.dx + c * u * v * ng.dx)
+    rhs = ng.LinearForm(v * ng.dx).Assemble().vec
+    for inverse in ("sparsecholesky", "umfpack"):
+        linear = newton.DirectSolver(inverse)
+        out, exact = rhs.CreateVector(), rhs.CreateVector()
+        kept = []
+        for value in (1.0, 400.0):
+            c.Set(value)
+            a.Assemble()
+            exact.data = a.mat.Inverse(fes.FreeDofs(), inverse="umfpack") * rhs
+            assert linear.solve(a.mat, fes.FreeDofs(), rhs, out)
+            kept.append(linear.kept)
+            assert np.allclose(out.FV().NumPy(), exact.FV().NumPy(), rtol=1e-10, atol=1e-14)
+        assert kept[0] is kept[1] and linear.factorizations == 2
