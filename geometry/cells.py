@@ -18,8 +18,8 @@ edges (3D) / vertex (2D): ``rim`` the pillar rim(s) on the bottom face.
 
 One refinement knob: the element size ``rim_size`` h (mm) on the pillar tops and along the rim,
 i.e. ``pillar_radius / h`` elements along the pillar radius, and on a collar of the backing face
-around each rim, out to r + 4 h (``collar_radius``), so that the rim is refined on both sides;
-away from the rim elements grow with Netgen's ``grading`` up to ``max_size``. The module knows
+around each rim, out to r + 2 h (axisym r + 4 h; ``collar_radius``), so that the rim is refined
+on both sides; away from the rim elements grow with Netgen's ``grading`` up to ``max_size``. The module knows
 nothing of physics.
 """
 
@@ -117,16 +117,23 @@ def _pillar_discs(plane: PlaneCell, pillar_radius: float):
     return [occ.WorkPlane().Circle(*s.centre, pillar_radius).Face() for s in plane.sectors]
 
 
-COLLAR_WIDTH = 4  # rim sizes h
+# collar widths in rim sizes h: 2 h on the 3D cells (4 h there: pull-off within +-0.7% alike at
+# 7-14 el/r, the nominal run 1.7x the cost); 4 h on the axisymmetric cell, where it costs
+# next to nothing (707 against 650 DOFs at 10 el/r) and keeps its mesh family converging from
+# above (10 / 20 / 40 el/r: 0.18973 / 0.18771 / 0.18589 mN; with 2 h 0.18951 / 0.18568 / 0.18572)
+COLLAR_WIDTH = 2
+AXISYM_COLLAR_WIDTH = 4
 
 
 def collar_radius(kind: str, pillar_radius: float, pitch: float, rim_size: float) -> float:
     """Outer radius (mm) of the collar of element size h around each rim on the backing face:
-    r + 4 h, but at most half-way from the rim to the nearest cell side or neighbour's collar
-    (p/2 for the wedge and triangle, the rhombus' inscribed radius p sqrt(3)/4 for the periodic
-    cell, the cell radius R for the axisymmetric one)."""
+    r + 2 h (``COLLAR_WIDTH``; axisym r + 4 h, ``AXISYM_COLLAR_WIDTH``), but at most half-way
+    from the rim to the nearest cell side or neighbour's collar (p/2 for the wedge and
+    triangle, the rhombus' inscribed radius p sqrt(3)/4 for the periodic cell, the cell
+    radius R for the axisymmetric one)."""
     room = {"periodic": pitch * math.sqrt(3) / 4, "axisym": axisym_cell_radius(pitch)}.get(kind, pitch / 2)
-    return min(pillar_radius + COLLAR_WIDTH * rim_size, 0.5 * (pillar_radius + room))
+    width = AXISYM_COLLAR_WIDTH if kind == "axisym" else COLLAR_WIDTH
+    return min(pillar_radius + width * rim_size, 0.5 * (pillar_radius + room))
 
 
 def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
@@ -206,7 +213,7 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
                  grading: float) -> CellGeometry:
     """Rectangle (0, R) x (0, t) in the (r, z) half plane, bottom edge split at the rim.
 
-    The backing edge carries a collar r < x < r + 4h of element size h, so that the rim is
+    The backing edge carries a collar r < x < r + 4 h of element size h, so that the rim is
     refined on both sides (Netgen's 2D mesher ignores vertex mesh sizes).
     """
     R = axisym_cell_radius(plane.pitch)
