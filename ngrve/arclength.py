@@ -131,15 +131,15 @@ def step(problem, constraint: PathConstraint, tau: float, tol: float, max_iterat
     """One constrained step of size ``tau`` from the current (converged) state; on success the
     problem's grip displacement is the new d, on failure the start of the step is restored.
     ``reuse``: tangent reuse as in :func:`ngrve.newton.solve` (the bordering vector b is kept
-    with the tangent it was solved with; a step that fails with reuse is repeated without);
-    ``line_search=False``: full steps (plain Newton)."""
-    first = _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reuse, line_search)
-    if first.converged or reuse <= 0:
-        return first
-    linear.kept = None
-    again = _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, 0.0, line_search)
-    return NewtonResult(again.converged, first.iterations + again.iterations, again.residual,
-                        again.reason, first.factorizations + again.factorizations)
+    with the tangent it was solved with); ``line_search=False``: full steps (plain Newton).
+    A step that fails is not repeated here as full Newton (as :func:`ngrve.newton.solve` does):
+    its failure is a fresh tangent's (a kept one that fails is only dropped), and the protocol
+    cuts tau instead. On the nominal wedge a full-Newton repeat converged after 3 of 17 such
+    failures and doubled the cost of the other 14."""
+    result = _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reuse, line_search)
+    if not result.converged:
+        linear.kept = None
+    return result
 
 
 def _step(problem, constraint, tau, tol, max_iterations, linear, min_alpha, reuse, line_search=True):

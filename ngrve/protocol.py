@@ -7,18 +7,26 @@ until the surfaces have separated: the force is back to zero (|F| <= ``SEPARATIO
 larger of the pull-off force and the preload) and no bonded interface point is inside the cohesive range.
 
 Each step is predicted on the tangent and corrected by the damped Newton. A step is cut (x 1/2)
-when Newton fails, cut in proportion when the change of effective separation of a bonded point
-in the cohesive range exceeds half the peak opening (below the peak) or an eighth of the softening
-length (past it), so that the peak and the softening branch are resolved, and grown (x 3/2,
-up to ``loading.max_step``) after an easy step (<= 4 Newton iterations; with tangent reuse,
-<= 2 fresh tangents), never beyond what the opening-change bound of the last step allows. When steps collapse below
+when Newton fails, and its size is ruled by the change of effective separation of the bonded
+points in the cohesive range, measured against half the peak opening (below the peak) or an
+eighth of the softening length (past it), so that the peak and the softening branch are
+resolved: a converged step that changed some point by more than ``STEP_SLACK`` (1.25) times
+that bound is repeated, cut in proportion, and the next step aims at ``STEP_TARGET`` (0.8) of it
+(grown x 3/2, up to ``loading.max_step``, after an easy step: <= 4 Newton iterations; with
+tangent reuse, <= 2 fresh tangents). The slack keeps converged steps that overshoot the aim a
+little (the change is not linear in the step size): with a hard bound at 1 (and aim 0.9)
+repeating those steps was a fifth of the nominal run's factorisations. When steps collapse below
 ``min_step`` on the retract branch (an unstable detachment that displacement control cannot
 follow), a jump of max_step/4 is made and flagged in the history: straight to the stress-free
 substrate where that is possible (an exact equilibrium, nothing inside the cohesive range, and
 the energy stored suffices to break every bond left: a snap with energy to spare runs through
 to separation), else by pseudo-time relaxation (:meth:`AdhesionProblem.relax`, bounded work,
 inverted states refused) from a rigid-translation predictor, then from the tangent predictor;
-if all fail the run stops and says where.
+if all fail the run stops and says where. Path-following (once the retract branch softens)
+jumps the same way where its arc step has been cut below ``ARC_COLLAPSE`` (1e-2) of its first
+one: there the discrete path breaks up (the last ligament, a few quadrature points wide,
+snaps), and on the nominal wedge every step that small was one of that stall (the force
+within 0.5% over it, at 6, 8 and 10 el/r).
 
 The external work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated
 by the trapezoidal rule over accepted steps; with the bulk elastic energy, the interface
@@ -46,6 +54,11 @@ log = logging.getLogger(__name__)
 
 PRELOAD_TOL = 0.02
 SEPARATION_TOL = 1e-3
+STEP_TARGET = 0.8  # of the opening-change bound, aimed at by the next step
+STEP_SLACK = 1.25  # x the bound: a converged step changing more is repeated smaller
+# path-following has collapsed (the discrete path breaks up) once its step is cut below this
+# fraction of the first arc step
+ARC_COLLAPSE = 1e-2
 MAX_STEPS = 4000
 
 
@@ -133,11 +146,11 @@ def _growth(result, reuse: float, change: float) -> float:
     """Factor for the next step after an accepted one: x 1.5 after an easy step (<= 4 Newton
     iterations, or with tangent reuse <= 2 fresh tangents: its cheap iterations with a kept
     tangent do not count), else x 1; never more than the opening-change bound allows
-    (``change`` of this step, 1 = at the bound: x 0.9 / change), so that a grown step is not
-    rejected by that bound next."""
+    (``change`` of this step, 1 = at the bound: x STEP_TARGET / change), so that a grown step is
+    not rejected by that bound next."""
     easy = result.factorizations <= 2 if reuse > 0 else result.iterations <= 4
     grow = 1.5 if easy else 1.0
-    return min(grow, 0.9 / change) if change > 0 else grow
+    return min(grow, STEP_TARGET / change) if change > 0 else grow
 
 def _jump_attempts(problem: AdhesionProblem, max_step: float) -> list[tuple[str, float]]:
     """Predictors and grip steps tried, in order, to jump over an unstable stretch from the
@@ -222,7 +235,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 tau0 = arc.initial_tau(max_step / 4)
                 if st.tau <= 0:
                     st.tau = tau0
-                tau_min = st.tau * 1e-4
+                tau_min = st.tau * ARC_COLLAPSE
             s = problem.config.solver
             result = _checked(problem, arc_step(problem, arc, st.tau, s.newton_tol, s.max_newton,
                                                 problem.linear, reuse=s.tangent_reuse,
@@ -248,10 +261,10 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
                 continue
             state = problem.state()
             d_try = problem.grip_displacement
-            if state.opening_change > 1 or abs(d_try - st.d) > max_step:
+            if state.opening_change > STEP_SLACK or abs(d_try - st.d) > max_step:
                 problem.restore(saved)
                 st.rejected += 1
-                st.tau *= max(0.2, 0.8 / max(state.opening_change, abs(d_try - st.d) / max_step))
+                st.tau *= max(0.2, STEP_TARGET / max(state.opening_change, abs(d_try - st.d) / max_step))
                 continue
             failures = 0
             f_try = problem.force_per_unit()
@@ -308,10 +321,10 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         state = problem.state()
         f_try = problem.force_per_unit()
         change = state.opening_change
-        if state.opening_change > 1 and abs(st.step) > min_step and not jumped:
+        if state.opening_change > STEP_SLACK and abs(st.step) > min_step and not jumped:
             problem.restore(saved)
             st.rejected += 1
-            st.step *= max(0.2, 0.8 / state.opening_change)
+            st.step *= max(0.2, STEP_TARGET / state.opening_change)
             continue
         if (st.phase == "compress" and indentation == 0 and f_try < -preload * (1 + PRELOAD_TOL)
                 and abs(st.step) > min_step):
@@ -327,7 +340,7 @@ def run_protocol(problem: AdhesionProblem, callback: Callable[[StepRecord], None
         previous_force = st.force
         # a step accepted at the smallest size although it broke the opening-change bound is a
         # jump too: the path is discontinuous there
-        rec = record(result, state, jumped or change > 1, f_try, d_try)
+        rec = record(result, state, jumped or change > STEP_SLACK, f_try, d_try)
         jumped = False
         if st.force > st.peak_f:
             st.peak_f, st.peak_d = st.force, st.d
