@@ -86,7 +86,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
 ``[mesh]``
     ``elements_per_radius = 10.0``
         > 0: elements along the pillar radius at the rim, h = pillar_radius / n (lattice cells:
-        size h on the pillar top and on a collar of the backing face out to r + 4 h).
+        size h on the pillar top and on a collar of the backing face out to r + 2 h; axisym
+        r + 4 h).
     ``elements_in_cohesive_zone = 0.0``
         >= 0; 0 = not used. If > 0 it wins over ``elements_per_radius``, which is then
         ignored: h = l / n at the rim, with the cohesive-zone length l = E* w / sigma^2.
@@ -143,7 +144,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         that failed is tried again after 4, 8, 16, ... factorisations).
     ``compile = "auto"``
         ``"auto"`` (3D problems of 2500 DOFs or more: the bulk energy is compiled to machine
-        code by NGSolve's ``Compile(realcompile=True)``, about 10 s once per process, and reused
+        code by NGSolve's ``Compile(realcompile=True)``, about 7 s once per process (once per
+        machine where ``ngscxx`` finds ccache: see README), and reused
         by every later problem of the same field layout and shear modulus, smaller ones
         included; other problems are interpreted) | ``"real"`` (compile always) | ``"none"``
         (interpreted). Falls back to interpreted, with a warning, where no C++ compiler

@@ -165,10 +165,11 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     """:func:`bulk_energy` of the trial functions, ``Compile``d for a ``Variation``.
 
     ``mode``: ``"real"`` compiles it to machine code (``Compile(realcompile=True)``: assembly of
-    the tangent about 2-3x faster than interpreted, for about 10 s of C++ compilation);
+    the tangent about 2-3x faster than interpreted, for about 7 s of C++ compilation, under 1 s
+    where NGSolve's ``ngscxx`` finds ccache with this code in its cache);
     ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
     for 3D fields of at least ``AUTO_COMPILE_DOFS`` DOFs (the nominal wedge cell at 10 el/r:
-    2687; smaller runs finish before compilation would pay); ``"none"`` interprets. A
+    3237; smaller runs finish before compilation would pay); ``"none"`` interprets. A
     compiled energy is kept for the rest of the process and reused by every field of the same
     layout (dimension, order, periodicity) and shear modulus: its code
     refers to the trial functions through their differential operators, not their mesh, so it
