@@ -72,7 +72,9 @@ def targets(out: pathlib.Path = OUT) -> str:
     at 10 el/r under 30 s, its error against the extrapolated reference under 1%), measured
     from the outputs under ``out``: the parametric group czm3 / gap reading (wall time from the
     first of its runs starting to the last finishing, in the sweep that computed them), the
-    speed_accuracy wedge 10 el/r run and that study's hexagonal reference."""
+    median of benchmark_run's ``ngrve run`` in new processes, the speed_accuracy wedge 10 el/r
+    run against that study's hexagonal reference."""
+    import json
     import os
     import re
 
@@ -88,13 +90,16 @@ def targets(out: pathlib.Path = OUT) -> str:
                     f"{wall / 60:.1f} min ({len(group)} computed, {27 - len(group)} equivalent; "
                     f"{sum(w for _, w in spans):.0f} s of run time, two runs at a time) | "
                     f"{'yes' if wall < 600 else 'no'} |")
+    bench = out / "benchmark_run.json"
+    if bench.exists() and not (b := json.loads(bench.read_text()))["config"]:  # the nominal config
+        rows.append(f"| nominal run, wedge 10 el/r ({b['dofs']} DOFs), `ngrve run` in a new process | "
+                    f"under 30 s | {b['run']:.1f} s, median of {b['repeats']} (set-up {b['setup']:.1f} s "
+                    f"with the compilation of the bulk energy, ccache {'found' if b['ccache'] else 'not found'}; "
+                    f"{b['process']:.1f} s with Python's start and imports) | {'yes' if b['run'] < 30 else 'no'} |")
     run = out / "speed_accuracy" / "wedge-p2-10.h5"
     md = out / "speed_accuracy.md"
     if run.exists() and md.exists():
         h = open_history(run)
-        wall = float(h.summary["wall_time_total"])
-        rows.append(f"| nominal run, wedge 10 el/r ({int(h.summary['dofs'])} DOFs) | under 30 s | "
-                    f"{wall:.1f} s (compilation included) | {'yes' if wall < 30 else 'no'} |")
         ref = re.search(r"- reference hexagonal: ([0-9.]+) mN \((.*)\)", md.read_text())
         if ref:
             error = abs(1e3 * h.pull_off_force / float(ref.group(1)) - 1)

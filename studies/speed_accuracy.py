@@ -3,8 +3,8 @@
     python studies/speed_accuracy.py [--fast]
 
 Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
-wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6,
-7.071, 8, 10 and 14.142 elements along the pillar radius (5, 7.071, 10, 14.142 grow by sqrt 2),
+wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6, 7.071,
+8, 10, 14.142 and 20 elements along the pillar radius (5, 7.071, 10, 14.142, 20 grow by sqrt 2),
 the triangle (1/2 pillar, the paper's RVE) and periodic (one pillar) cells at 4 (same force per
 pillar, more DOFs: what the exact symmetry cell saves), and the axisymmetric cell of equal area
 (an approximation) at 5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements.
@@ -32,7 +32,7 @@ from ngrve.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3))]
+FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3), 20)]
         + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]

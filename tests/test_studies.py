@@ -17,7 +17,8 @@ def _load(name):
 
 
 def test_benchmark_run_fast():
-    rows = _load("benchmark_run").main(["--fast"])
+    report = _load("benchmark_run").main(["--fast"])
+    rows = report["solvers"]
     done = [r for r in rows if "total" in r]
     assert done, rows
     forces = [r["pull_off_force"] for r in done]
@@ -36,6 +37,12 @@ def test_benchmark_run_fast():
         assert 0 < parts <= r["protocol"] * 1.01
         # tangent reuse: at most one factorisation per Newton iteration, fewer when kept
         assert 0 < r["factorizations"] <= r["newton"]
+    # `ngrve run` in a new process runs the same problem: same DOFs, pull-off within the 0.5%
+    # the solvers differ by; its process time holds the run, the run its set-up
+    (fresh,) = report["fresh"]
+    assert fresh["dofs"] == done[0]["dofs"]
+    assert fresh["pull_off_force"] == pytest.approx(forces[0], rel=5e-3)
+    assert 0 < fresh["setup"] < fresh["run"] < fresh["process"]
 
 
 def test_benchmark_history_fast():
