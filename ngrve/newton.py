@@ -12,9 +12,11 @@ Tangent reuse (modified Newton, ``reuse`` = rho > 0): a factorised tangent K(U_k
 taken with it, the first included, is a full step (alpha = 1) that reduces the merit by at least
 the factor rho (m_new <= rho m); an iteration that contracts less, or whose line search fails,
 drops it, and the next one assembles and factorises afresh. A solve that fails with reuse is
-repeated from its start as full Newton. Assembling the tangent (second derivatives of the energy by NGSolve) and factorising it
-cost about 20 times a residual evaluation and a back-substitution here, so a chord iteration that
-contracts by rho <= 0.25 is cheaper than a Newton iteration that would gain the same.
+repeated from its start as full Newton (an arc-length step is not: :func:`ngrve.arclength.step`).
+Assembling the tangent (second derivatives of the energy by NGSolve) and factorising it cost
+about 10 times a residual evaluation here (nominal wedge: 20 ms and 18 ms against 3 ms), so a
+chord iteration that contracts by rho <= 0.25 is cheaper than a Newton iteration that would
+gain the same.
 """
 
 from __future__ import annotations
