@@ -144,13 +144,20 @@ def main(argv=None) -> dict:
             _load(name).main((["--fast"] if args.fast else extra) if name != "benchmark_run" or args.fast
                              else [])
             times[name] = time.perf_counter() - t0
-    parts = [f"# ngrve study report\n\nGenerated {datetime.date.today()} by `python studies/make_report.py"
-             f"{' ' + ' '.join(argv) if argv else ''}`"
-             + (f"; total {sum(times.values()) / 60:.1f} min "
-                f"({', '.join(f'{k} {v:.0f} s' for k, v in times.items())})" if times else "")
-             + ". Each section says whether its study ran in fast mode; figures are copied to report/.\n"]
     import re
     import shutil
+
+    command = f"`python studies/make_report.py{' ' + ' '.join(argv) if argv else ''}`"
+    generated = (f"Generated {datetime.date.today()} by {command}"
+                 + (f"; total {sum(times.values()) / 60:.1f} min "
+                    f"({', '.join(f'{k} {v:.0f} s' for k, v in times.items())})" if times else ""))
+    # re-assembling keeps the line of the run that made the outputs (its date and wall times)
+    earlier = (re.search(r"^(Generated .*?)(?:; re-assembled .*?)?\. Each section", args.output.read_text(), re.M)
+               if args.collect and args.output.exists() else None)
+    if earlier:
+        generated = f"{earlier.group(1)}; re-assembled {datetime.date.today()} by {command}"
+    parts = [f"# ngrve study report\n\n{generated}"
+             ". Each section says whether its study ran in fast mode; figures are copied to report/.\n"]
 
     figures_dir = args.output.parent / "report"
     figures_dir.mkdir(parents=True, exist_ok=True)

@@ -11,8 +11,8 @@ pillar, more DOFs: what the exact symmetry cell saves), and the axisymmetric cel
 
 References by Richardson extrapolation from each family's three finest levels that grow by one
 ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F_2) / (F_2 - F_3))
-(when the differences shrink monotonically; otherwise the finest run is the reference and the
-table says so): the hexagonal cells share the wedge's (exact cells: the same force per pillar
+(when the differences shrink monotonically with p >= MIN_ORDER = 0.5; otherwise the finest run
+is the reference and the table says so): the hexagonal cells share the wedge's (exact cells: the same force per pillar
 up to their own meshes' error), the axisymmetric cell has its own, and its distance from the
 hexagonal reference is the error of the axisymmetric approximation. Errors are
 |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and speed_accuracy.png (error against
@@ -61,10 +61,16 @@ def run(cell: str, order: int, n: int, reuse: bool = False) -> dict:
             "factorizations": r.factorizations, "wall": time.perf_counter() - t0}
 
 
+# the lowest observed order taken for an extrapolation: the pull-off converges at least as fast
+# as the rim's square-root singularity allows; a lower one means the levels are not yet in the
+# asymptotic range (and 1 / (q^p - 1) would put the reference many last differences away)
+MIN_ORDER = 0.5
+
+
 def richardson(levels: list[tuple[float, float]]) -> tuple[float, float | None, str]:
     """(reference, observed order or None, how) from (n, F) levels; uses the three finest whose
     n grow by one ratio q (2, or sqrt 2): F_ref = F_3 + (F_3 - F_2) / (q^p - 1) with
-    q^p = (F_1 - F_2) / (F_2 - F_3)."""
+    q^p = (F_1 - F_2) / (F_2 - F_3), if p >= MIN_ORDER; else the finest run."""
     levels = sorted(levels)
     for k in range(len(levels) - 1, 1, -1):
         (n1, F1), (n2, F2), (n3, F3) = levels[k - 2], levels[k - 1], levels[k]
@@ -73,6 +79,9 @@ def richardson(levels: list[tuple[float, float]]) -> tuple[float, float | None, 
             d12, d23 = F1 - F2, F2 - F3
             if d12 * d23 > 0 and abs(d23) < abs(d12):
                 p = math.log(d12 / d23) / math.log(q)
+                if p < MIN_ORDER:
+                    return F3, None, (f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} give p = {p:.2f}, "
+                                      f"below {MIN_ORDER}: not yet asymptotic)")
                 return (F3 + (F3 - F2) / (q**p - 1), p,
                         f"Richardson from {n1:g}/{n2:g}/{n3:g} el/r, p = {p:.2f}")
             return F3, None, f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} do not converge monotonically)"

@@ -207,7 +207,8 @@ def test_richardson_recovers_a_power_law():
     """F = F_inf + C n^-p sampled on levels that grow by 2 or by sqrt 2: the extrapolation gives
     F_inf back to 1e-9 and p to 1e-6 from the three finest levels of one ratio (a level off the
     ratio is not used); on the study's rounded levels 5, 7.071, 10, 14.142 (ratio sqrt 2 to 2e-5)
-    F_inf to 1e-5; a sequence that does not converge monotonically falls back to the finest."""
+    F_inf to 1e-5; a sequence that does not converge monotonically, or converges with an order
+    below MIN_ORDER, falls back to the finest."""
     richardson = _load("speed_accuracy").richardson
     r2 = 2 ** 0.5
     for levels, tol in (([5, 10, 20, 40], 1e-9), ([4, 5, 5 * r2, 10, 10 * r2], 1e-9),
@@ -217,6 +218,11 @@ def test_richardson_recovers_a_power_law():
         assert ref == pytest.approx(0.185, rel=tol) and p == pytest.approx(1.5, rel=1e3 * tol), how
     ref, p, how = richardson([(5, 0.19), (7.071, 0.18), (10, 0.185), (14.142, 0.183)])
     assert p is None and ref == 0.183 and "monotonically" in how
+    # differences that barely shrink (p = 0.14, the axisymmetric P2 family 10/20/40 el/r once)
+    # would extrapolate ten last differences away: the finest run is the reference
+    F = [(n, 0.185 + 0.03 * n ** -0.14) for n in (10, 20, 40)]
+    ref, p, how = richardson(F)
+    assert p is None and ref == F[-1][1] and "not yet asymptotic" in how
 
 
 def test_speed_accuracy_fast():
@@ -275,7 +281,8 @@ def test_make_report_keeps_sections_of_studies_not_run(tmp_path, monkeypatch):
     monkeypatch.setattr(make_report, "OUT", tmp_path / "out")
     titles = {name: title for name, _, title, _ in make_report.STUDIES}
     report = tmp_path / "REPORT.md"
-    report.write_text(f"# ngrve study report\n\nGenerated 2026-01-02 by `x`.\n\n"
+    report.write_text(f"# ngrve study report\n\nGenerated 2026-01-02 by `x`; total 45.7 min (a 1 s). Each section "
+                      f"says whether its study ran in fast mode.\n\n"
                       f"## {titles['speed_accuracy']}\n\n**ngrve.**\nOLD CHART\n\n"
                       f"## {titles['parametric']}\n\nOLD TABLE\n")
     for _ in range(2):
@@ -285,3 +292,7 @@ def test_make_report_keeps_sections_of_studies_not_run(tmp_path, monkeypatch):
         assert "OLD CHART" in kept and kept.count("kept from the earlier report (2026-01-02)") == 1
         assert "NEW TABLE" in text and "OLD TABLE" not in text
         assert text.split(f"## {titles['thickness']}\n")[1].split("\n## ")[0].strip() == "**ngrve.**(not run)"
+        # the run that made the outputs stays named, with its wall times, re-assembled once
+        head = text.split("\n\n")[1]
+        assert head.startswith("Generated 2026-01-02 by `x`; total 45.7 min (a 1 s); re-assembled ")
+        assert head.count("re-assembled") == 1 and "--collect" in head
