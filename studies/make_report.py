@@ -151,9 +151,10 @@ def main(argv=None) -> dict:
     generated = (f"Generated {datetime.date.today()} by {command}"
                  + (f"; total {sum(times.values()) / 60:.1f} min "
                     f"({', '.join(f'{k} {v:.0f} s' for k, v in times.items())})" if times else ""))
+    earlier_report = args.output.read_text() if args.output.exists() else ""
     # re-assembling keeps the line of the run that made the outputs (its date and wall times)
-    earlier = (re.search(r"^(Generated .*?)(?:; re-assembled .*?)?\. Each section", args.output.read_text(), re.M)
-               if args.collect and args.output.exists() else None)
+    earlier = (re.search(r"^(Generated .*?)(?:; re-assembled .*?)?\. Each section", earlier_report, re.M)
+               if args.collect else None)
     if earlier:
         generated = f"{earlier.group(1)}; re-assembled {datetime.date.today()} by {command}"
     parts = [f"# ngrve study report\n\n{generated}"
@@ -161,7 +162,7 @@ def main(argv=None) -> dict:
 
     figures_dir = args.output.parent / "report"
     figures_dir.mkdir(parents=True, exist_ok=True)
-    previous = _sections(args.output.read_text()) if args.output.exists() else {}
+    previous = _sections(earlier_report) if earlier_report else {}
     for name, _, title, paper in STUDIES:
         md = OUT / f"{name}.md"
         if not md.exists() and title in previous:  # a study not run here keeps its last section

@@ -12,11 +12,11 @@ pillar, more DOFs: what the exact symmetry cell saves), and the axisymmetric cel
 References by Richardson extrapolation from each family's three finest levels that grow by one
 ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F_2) / (F_2 - F_3))
 (when the differences shrink monotonically with p >= MIN_ORDER = 0.5; otherwise the finest run
-is the reference and the table says so): the hexagonal cells share the wedge's (exact cells: the same force per pillar
-up to their own meshes' error), the axisymmetric cell has its own, and its distance from the
-hexagonal reference is the error of the axisymmetric approximation. Errors are
-|F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and speed_accuracy.png (error against
-wall time; wall time against DOFs).
+is the reference and the table says so): the hexagonal cells share the wedge's (exact cells:
+the same force per pillar up to their own meshes' error), the axisymmetric cell has its own,
+and its distance from the hexagonal reference is the error of the axisymmetric approximation.
+Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and speed_accuracy.png
+(error against wall time; wall time against DOFs).
 ``--fast`` (CI): axisymmetric P2 at 5, 10, 20 and the wedge at 4.
 """
 
