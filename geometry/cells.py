@@ -19,8 +19,8 @@ edges (3D) / vertex (2D): ``rim`` the pillar rim(s) on the bottom face.
 One refinement knob: the element size ``rim_size`` h (mm) on the pillar tops and along the rim,
 i.e. ``pillar_radius / h`` elements along the pillar radius, and on a collar of the backing face
 around each rim, out to r + 2 h (axisym r + 4 h; ``collar_radius``), so that the rim is refined
-on both sides; away from the rim elements grow with Netgen's ``grading`` up to ``max_size``. The module knows
-nothing of physics.
+on both sides; away from the rim elements grow with Netgen's ``grading`` up to ``max_size``.
+The module knows nothing of physics.
 """
 
 from __future__ import annotations

@@ -111,9 +111,10 @@ def main(argv=None) -> dict:
               f"{'found' if medians['ccache'] else 'not found'} by ngscxx):", "",
               "| # | DOFs | pull-off (N) | factorisations | set-up s (compilation included) | run s | "
               "process s |", "|---|---|---|---|---|---|---|"]
-    lines += [f"| {k + 1} | {r['dofs']} | {r['pull_off_force']:.5g} | {r['factorizations']} | {r['setup']:.1f} | "
-              f"{r['run']:.1f} | {r['process']:.1f} |" for k, r in enumerate(fresh)]
-    lines.append(f"| median | | | | {medians['setup']:.1f} | {medians['run']:.1f} | {medians['process']:.1f} |")
+    lines += [f"| {k + 1} | {r['dofs']} | {r['pull_off_force']:.5g} | {r['factorizations']} | "
+              f"{r['setup']:.1f} | {r['run']:.1f} | {r['process']:.1f} |" for k, r in enumerate(fresh)]
+    lines.append(f"| median | | | | {medians['setup']:.1f} | {medians['run']:.1f} | "
+                 f"{medians['process']:.1f} |")
     table = "\n".join(lines)
     print(table)
     OUT.mkdir(exist_ok=True)

@@ -92,10 +92,11 @@ def targets(out: pathlib.Path = OUT) -> str:
                     f"{'yes' if wall < 600 else 'no'} |")
     bench = out / "benchmark_run.json"
     if bench.exists() and not (b := json.loads(bench.read_text()))["config"]:  # the nominal config
+        ccache = "found" if b["ccache"] else "not found"
         rows.append(f"| nominal run, wedge 10 el/r ({b['dofs']} DOFs), `ngrve run` in a new process | "
                     f"under 30 s | {b['run']:.1f} s, median of {b['repeats']} (set-up {b['setup']:.1f} s "
-                    f"with the compilation of the bulk energy, ccache {'found' if b['ccache'] else 'not found'}; "
-                    f"{b['process']:.1f} s with Python's start and imports) | {'yes' if b['run'] < 30 else 'no'} |")
+                    f"with the compilation of the bulk energy, ccache {ccache}; {b['process']:.1f} s "
+                    f"with Python's start and imports) | {'yes' if b['run'] < 30 else 'no'} |")
     run = out / "speed_accuracy" / "wedge-p2-10.h5"
     md = out / "speed_accuracy.md"
     if run.exists() and md.exists():

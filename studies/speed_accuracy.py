@@ -32,7 +32,8 @@ from ngrve.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).parent / "out"
-FULL = ([("wedge", 2, n) for n in (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3), 20)]
+WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3), 20)
+FULL = ([("wedge", 2, n) for n in WEDGE_LEVELS]
         + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
 FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
