@@ -1,13 +1,8 @@
-"""Netgen OCC builders of the ngrve geometries: pillar-lattice symmetry cells and probes.
+"""Builders of the ngrve geometries: pillar-lattice symmetry cells and probes.
 
 Physics-free: shapes carry names (``interface_*``, ``grip``, ``symmetry_*``, ``periodic_*``,
-``axis``, ``rim``) and one refinement knob each; see :mod:`geometry.cells` and
-:mod:`geometry.probe`.
+``axis``, ``rim``; the contract is :mod:`geometry.names`) and one refinement knob each; see
+:mod:`geometry.cells` and :mod:`geometry.probe`. The package itself imports nothing: import
+from its modules (:mod:`geometry.lattice` and :mod:`geometry.names` are pure Python, the OCC
+builders :mod:`geometry.cells` and :mod:`geometry.images` load Netgen).
 """
-
-from .cells import CellGeometry, lattice_cell, pillar_array
-from .lattice import (CELL_KINDS, PlaneCell, axisym_cell_radius, hexagonal_cell_area,
-                      min_periodic_pitch, plane_cell)
-
-__all__ = ["CELL_KINDS", "CellGeometry", "PlaneCell", "axisym_cell_radius", "hexagonal_cell_area",
-           "lattice_cell", "min_periodic_pitch", "pillar_array", "plane_cell"]

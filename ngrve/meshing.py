@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry import CellGeometry, lattice_cell
+from geometry.cells import CellGeometry, lattice_cell
 from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell
 from geometry.probe import ProbeGeometry, probe

@@ -7,8 +7,9 @@ import ngsolve as ng
 import numpy as np
 import pytest
 
-from geometry import CELL_KINDS, hexagonal_cell_area, lattice_cell, pillar_array, plane_cell
-from geometry.lattice import axisym_cell_radius, min_periodic_pitch
+from geometry.cells import lattice_cell, pillar_array
+from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, min_periodic_pitch,
+                              plane_cell)
 from geometry.probe import probe
 from geometry.stats import mesh_statistics
 

@@ -17,7 +17,7 @@ import ngsolve as ng
 import numpy as np
 import pytest
 
-from geometry import plane_cell
+from geometry.lattice import plane_cell
 from ngrve.surfaces import FlatSurface, PillarArray, lattice_centres
 
 R = 0.07  # mm, pillar radius

@@ -28,7 +28,7 @@ from IPython.display import display
 from ngsolve.webgui import Draw
 from tqdm.auto import tqdm
 
-from geometry import pillar_array
+from geometry.cells import pillar_array
 from ngrve import open_history
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh

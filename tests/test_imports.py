@@ -1,0 +1,22 @@
+"""The pure modules import without Netgen or NGSolve (issue 15): reading a config, the lattice
+geometry, the boundary-name contract and the analytic references must not pay for (or need)
+the finite-element stack. Each check runs in a fresh interpreter, so that nothing imported by
+the test session hides an eager import."""
+
+import subprocess
+import sys
+
+import pytest
+
+PURE = ("ngrve.config", "geometry.lattice")
+
+
+def _loaded_heavy(modules: tuple[str, ...]) -> list[str]:
+    code = (f"import sys\nimport {', '.join(modules)}\n"
+            "print(' '.join(m for m in ('netgen', 'ngsolve') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return done.stdout.split()
+
+
+def test_config_and_lattice_load_neither_netgen_nor_ngsolve():
+    assert _loaded_heavy(PURE) == []
