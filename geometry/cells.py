@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 from netgen import occ
 
-from .lattice import PlaneCell, axisym_cell_radius, min_periodic_pitch, plane_cell
+from .lattice import PlaneCell, axisym_cell_radius, lattice_vectors, min_periodic_pitch, plane_cell
 from .sizing import maxh
 
 _TOL = 1e-9
@@ -171,9 +171,7 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
             edge.name = "rim"
             edge.maxh = maxh(h, 3)
     if plane.kind == "periodic":
-        p = plane.pitch
-        a1 = (p, 0.0, 0.0)
-        a2 = (p / 2, p * math.sqrt(3) / 2, 0.0)
+        a1, a2 = ((*a, 0.0) for a in lattice_vectors(plane.pitch))
         by_name = {f.name: f for f in solid.faces}
         for k, a in (("1", a1), ("2", a2)):
             minus, plus = by_name[f"periodic_{k}_minus"], by_name[f"periodic_{k}_plus"]

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from netgen import meshing
 
-from .lattice import SQRT3, plane_cell
+from .lattice import SQRT3, lattice_vectors, plane_cell
 
 _INTERNAL = {"triangle": ("symmetry_1", "symmetry_2"), "periodic": ("symmetry_0", "symmetry_2")}
 _OUTER = {"triangle": "symmetry_0", "periodic": "symmetry_1"}
@@ -96,8 +96,7 @@ def _hexagon_sides(pitch: float):
 
 def image_translations(pitch: float) -> dict[str, tuple[float, float, float]]:
     """``periodic_k`` -> the translation from side ``periodic_k_minus`` to ``periodic_k_plus``."""
-    a1 = (pitch, 0.0, 0.0)
-    a2 = (pitch / 2, pitch * SQRT3 / 2, 0.0)
+    a1, a2 = ((*a, 0.0) for a in lattice_vectors(pitch))
     return {"periodic_1": a1, "periodic_2": a2, "periodic_3": (a2[0] - a1[0], a2[1], 0.0)}
 
 

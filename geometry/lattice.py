@@ -1,8 +1,9 @@
 """Plane geometry of a hexagonal pillar lattice and of its exact symmetry cells (no OCC, no physics).
 
-Pillars of radius r sit on a hexagonal (triangular) lattice of pitch p (centre to centre, mm) with
-lattice vectors a1 = p (1, 0) and a2 = p (1/2, sqrt(3)/2). The area per pillar is the hexagonal
-cell area A = (sqrt(3)/2) p^2 (mm^2). Under normal load the lattice has mirror planes through
+Pillars of radius r sit on a hexagonal (triangular) lattice of pitch p (centre to centre, mm;
+p = s + 2 r for an edge-to-edge gap s, SPEC "Pillar lattice") with lattice vectors
+a1 = p (1, 0) and a2 = p (1/2, sqrt(3)/2). The area per pillar is the hexagonal cell area
+A = (sqrt(3)/2) p^2 (mm^2). Under normal load the lattice has mirror planes through
 neighbouring pillar centres and through their midpoints, so these plane cells are exact:
 
 - ``wedge``: the 30-60-90 triangle (pillar centre, half-pitch point, centroid of three pillars),
@@ -14,6 +15,10 @@ neighbouring pillar centres and through their midpoints, so these plane cells ar
 - ``axisym``: the disc of the same area A, radius R = p sqrt(sqrt(3) / (2 pi)): an approximation.
 
 Each polygon is given counter-clockwise; side k runs from vertex k to vertex k+1.
+
+This module is the one home of the pitch, the lattice vectors and the cell area (the config,
+the OCC cells, the wedge images and the rigid surfaces use it); it imports neither Netgen nor
+NGSolve.
 """
 
 from __future__ import annotations
@@ -22,7 +27,23 @@ import math
 from dataclasses import dataclass
 
 CELL_KINDS = ("wedge", "triangle", "periodic", "axisym")
+SPACING_READINGS = ("gap", "pitch")
 SQRT3 = math.sqrt(3.0)
+
+
+def lattice_pitch(spacing: float, pillar_radius: float, spacing_is: str = "gap") -> float:
+    """Centre-to-centre distance of neighbouring pillars (mm): ``spacing + 2 pillar_radius`` if
+    ``spacing_is`` is ``"gap"`` (edge to edge), ``spacing`` if it is ``"pitch"``."""
+    if spacing_is == "gap":
+        return spacing + 2 * pillar_radius
+    if spacing_is == "pitch":
+        return spacing
+    raise ValueError(f"spacing_is: unknown {spacing_is!r} (allowed: {', '.join(SPACING_READINGS)})")
+
+
+def lattice_vectors(pitch: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The lattice vectors a1 = p (1, 0) and a2 = p (1/2, sqrt(3)/2) of pitch p (mm)."""
+    return (pitch, 0.0), (pitch / 2, pitch * SQRT3 / 2)
 
 
 def hexagonal_cell_area(pitch: float) -> float:
@@ -93,12 +114,13 @@ class PlaneCell:
 def plane_cell(kind: str, pitch: float) -> PlaneCell:
     """The plane symmetry cell ``kind`` of a hexagonal lattice of pitch ``pitch`` (mm)."""
     p = pitch
+    a1, a2 = lattice_vectors(p)
     if kind == "wedge":
         vertices = ((0.0, 0.0), (p / 2, 0.0), (p / 2, p / (2 * SQRT3)))
         sectors = (PillarSector((0.0, 0.0), 0.0, math.pi / 6),)
         fraction = 1.0 / 12.0
     elif kind == "triangle":
-        vertices = ((0.0, 0.0), (p, 0.0), (p / 2, p * SQRT3 / 2))
+        vertices = ((0.0, 0.0), a1, a2)
         sectors = (
             PillarSector(vertices[0], 0.0, math.pi / 3),
             PillarSector(vertices[1], 2 * math.pi / 3, math.pi),
@@ -106,8 +128,6 @@ def plane_cell(kind: str, pitch: float) -> PlaneCell:
         )
         fraction = 0.5
     elif kind == "periodic":
-        a1 = (p, 0.0)
-        a2 = (p / 2, p * SQRT3 / 2)
         vertices = tuple(
             (s * a1[0] + t * a2[0], s * a1[1] + t * a2[1])
             for s, t in ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))

@@ -190,6 +190,7 @@ from dataclasses import Field, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, get_origin
 
+from geometry.lattice import hexagonal_cell_area, lattice_pitch, min_periodic_pitch
 from ngrve.errors import ConfigError
 
 __all__ = [
@@ -369,13 +370,14 @@ class GeometryConfig(_Section):
 
     @property
     def pitch(self) -> float:
-        """Centre-to-centre distance of neighbouring pillars (mm)."""
-        return self.spacing + 2 * self.pillar_radius if self.spacing_is == "gap" else self.spacing
+        """Centre-to-centre distance of neighbouring pillars (mm): spacing + 2 pillar_radius
+        (spacing_is = "gap") or spacing ("pitch"); :func:`geometry.lattice.lattice_pitch`."""
+        return lattice_pitch(self.spacing, self.pillar_radius, self.spacing_is)
 
     @property
     def cell_area(self) -> float:
         """Hexagonal cell area per pillar, sqrt(3)/2 pitch^2 (mm^2)."""
-        return math.sqrt(3) / 2 * self.pitch**2
+        return hexagonal_cell_area(self.pitch)
 
     @property
     def dim(self) -> int:
@@ -394,11 +396,11 @@ class GeometryConfig(_Section):
                 f"pitch {pitch:g} mm must exceed 2 x pillar_radius = {2 * radius:g} mm "
                 f"(overlapping pillars; spacing_is = {self.spacing_is!r})",
             )
-        if lattice and self.cell == "periodic" and pitch <= 4 * radius / math.sqrt(3):
+        if lattice and self.cell == "periodic" and pitch <= min_periodic_pitch(radius):
             raise ConfigError(
                 self._key("spacing"),
                 f"pitch {pitch:g} mm must exceed 4 x pillar_radius / sqrt(3) = "
-                f"{4 * radius / math.sqrt(3):g} mm for cell = 'periodic' (the pillar must fit "
+                f"{min_periodic_pitch(radius):g} mm for cell = 'periodic' (the pillar must fit "
                 f"inside the rhombic cell; spacing_is = {self.spacing_is!r})",
             )
         if self.rim_fillet >= min(radius, self.pillar_height):

@@ -21,10 +21,11 @@ model is g = z. Square roots are guarded (sqrt(max(., eta^2)), both IfPos branch
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import ngsolve as ng
+
+from geometry.lattice import lattice_vectors
 
 from .cohesive import maximum, minimum
 
@@ -80,14 +81,12 @@ class FlatSurface:
 
 def lattice_centres(kind: str, pitch: float) -> tuple[tuple[float, float], ...]:
     """Pillar centres that can be nearest to a point of symmetry cell ``kind`` (see module doc)."""
-    p = pitch
+    a1, a2 = lattice_vectors(pitch)
     if kind in ("wedge", "axisym"):
         return ((0.0, 0.0),)
     if kind == "triangle":
-        return ((0.0, 0.0), (p, 0.0), (p / 2, p * math.sqrt(3) / 2))
+        return ((0.0, 0.0), a1, a2)
     if kind == "periodic":
-        a1 = (p, 0.0)
-        a2 = (p / 2, p * math.sqrt(3) / 2)
         out = [(0.0, 0.0)]
         for i, j in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, -1), (-1, 1)):
             out.append((i * a1[0] + j * a2[0], i * a1[1] + j * a2[1]))

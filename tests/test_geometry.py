@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from geometry.cells import lattice_cell, pillar_array
-from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, min_periodic_pitch,
-                              plane_cell)
+from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, lattice_pitch,
+                              lattice_vectors, min_periodic_pitch, plane_cell)
 from geometry.probe import probe
 from geometry.stats import mesh_statistics
 
@@ -35,6 +35,23 @@ def test_plane_cell_area_and_normals(kind, pitch):
         assert np.dot(mid - centroid, n) > 0  # outward
     # the pillar sectors add up to the pillars the cell holds
     assert sum(s.angle for s in cell.sectors) / (2 * math.pi) == pytest.approx(cell.fraction, rel=1e-14)
+
+
+@pytest.mark.parametrize("pitch", PITCHES)
+def test_lattice_vectors_span_the_hexagonal_cell(pitch):
+    a1, a2 = lattice_vectors(pitch)
+    assert math.hypot(*a1) == pytest.approx(pitch, rel=1e-15)
+    assert math.hypot(*a2) == pytest.approx(pitch, rel=1e-15)
+    assert math.hypot(a2[0] - a1[0], a2[1] - a1[1]) == pytest.approx(pitch, rel=1e-15)  # 60 degrees
+    assert a1[0] * a2[1] - a1[1] * a2[0] == pytest.approx(hexagonal_cell_area(pitch), rel=1e-15)
+
+
+def test_lattice_pitch_reads_the_spacing():
+    # SPEC "Pillar lattice": the gap reading p = s + 2r, the pitch reading p = s
+    assert [lattice_pitch(s, R_PILLAR) for s in (0.128, 0.256, 0.512)] == pytest.approx(PITCHES)
+    assert lattice_pitch(0.256, R_PILLAR, "pitch") == 0.256
+    with pytest.raises(ValueError, match="spacing_is"):
+        lattice_pitch(0.256, R_PILLAR, "edge")
 
 
 def _boundary_measure(mesh, names):
