@@ -46,6 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .lengths import BilinearOpenings
+
 try:  # NGSolve is always installed with ngrve; the NumPy path serves tests and plotting
     import ngsolve as ng
 except ImportError:  # pragma: no cover
@@ -91,21 +93,14 @@ def ramp_potential(s, eps: float):
 
 
 @dataclass(frozen=True)
-class BilinearLaw:
-    """Bilinear law (SPEC "Cohesive laws"), rounded at its kinks, on the effective separation."""
+class BilinearLaw(BilinearOpenings):
+    """Bilinear law (SPEC "Cohesive laws"), rounded at its kinks, on the effective separation;
+    ``delta0`` and ``deltaf`` from :class:`~ngrve.lengths.BilinearOpenings`."""
 
     work: float          # N/mm
     strength: float      # MPa
     stiffness: float     # N/mm^3
     smoothing: float = 0.05
-
-    @property
-    def delta0(self) -> float:
-        return self.strength / self.stiffness
-
-    @property
-    def deltaf(self) -> float:
-        return 2 * self.work / self.strength
 
     @property
     def peak_opening(self) -> float:

@@ -192,6 +192,7 @@ from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, ge
 
 from geometry.lattice import hexagonal_cell_area, lattice_pitch, min_periodic_pitch
 from ngrve.errors import ConfigError
+from ngrve.lengths import BilinearOpenings, cohesive_zone_length
 
 __all__ = [
     "COHESIVE_PRESETS",
@@ -439,8 +440,12 @@ class MaterialConfig(_Section):
 
 
 @dataclass(frozen=True)
-class CohesiveConfig(_Section):
-    """Traction-separation law. With a preset, construct it by :meth:`from_preset`."""
+class CohesiveConfig(_Section, BilinearOpenings):
+    """Traction-separation law. With a preset, construct it by :meth:`from_preset`.
+
+    ``delta0`` = strength/stiffness and ``deltaf`` = 2 work/strength (mm) come from
+    :class:`~ngrve.lengths.BilinearOpenings`.
+    """
 
     TABLE: ClassVar[str] = "cohesive"
 
@@ -473,19 +478,9 @@ class CohesiveConfig(_Section):
         _check_keys(cls, table)
         return cls.from_preset(**table)
 
-    @property
-    def delta0(self) -> float:
-        """Opening at peak traction, strength/stiffness (mm)."""
-        return self.strength / self.stiffness
-
-    @property
-    def deltaf(self) -> float:
-        """Opening at full separation of the bilinear law, 2 work/strength (mm)."""
-        return 2 * self.work / self.strength
-
     def cohesive_zone_length(self, E_star: float) -> float:
         """Cohesive-zone length E* w / sigma^2 (mm) for a plane-strain modulus E_star (MPa)."""
-        return E_star * self.work / self.strength**2
+        return cohesive_zone_length(E_star, self.work, self.strength)
 
     def _check(self) -> None:
         if self.preset != "none":

@@ -12,7 +12,8 @@
 - Kendall, rigid flat punch of radius a on a half-space: F = sqrt(8 pi E* w a^3)
   (cohesive zone << a)
 - strength limit of a flat punch: F = sigma pi a^2 (cohesive zone >> a)
-- Hillerborg cohesive-zone length l = E* w / sigma^2
+- Hillerborg cohesive-zone length l = E* w / sigma^2 (its home is :mod:`ngrve.lengths`;
+  re-exported here as :func:`cohesive_zone_length`)
 
 E* is the plane-strain modulus E / (1 - nu^2) (4 mu for an incompressible solid).
 """
@@ -20,6 +21,12 @@ E* is the plane-strain modulus E / (1 - nu^2) (4 mu for an incompressible solid)
 from __future__ import annotations
 
 import math
+
+from .lengths import cohesive_zone_length
+
+__all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_radius", "jkr_pull_off",
+           "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
+           "maugis_parameter", "strength_limit"]
 
 
 def hertz_force(E_star: float, R: float, d: float) -> float:
@@ -67,8 +74,3 @@ def kendall_pull_off(E_star: float, w: float, a: float) -> float:
 def strength_limit(sigma: float, a: float) -> float:
     """Flat punch whose cohesive zone exceeds its radius: sigma pi a^2 (N)."""
     return sigma * math.pi * a**2
-
-
-def cohesive_zone_length(E_star: float, w: float, sigma: float) -> float:
-    """Hillerborg length E* w / sigma^2 (mm)."""
-    return E_star * w / sigma**2

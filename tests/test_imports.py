@@ -9,6 +9,7 @@ import sys
 import pytest
 
 PURE = ("ngrve.config", "geometry.lattice")
+HOMES = ("ngrve.lengths", "ngrve.reference")  # the one homes of shared formulas
 
 
 def _loaded_heavy(modules: tuple[str, ...]) -> list[str]:
@@ -20,3 +21,7 @@ def _loaded_heavy(modules: tuple[str, ...]) -> list[str]:
 
 def test_config_and_lattice_load_neither_netgen_nor_ngsolve():
     assert _loaded_heavy(PURE) == []
+
+
+def test_formula_homes_load_neither_netgen_nor_ngsolve():
+    assert _loaded_heavy(HOMES) == []
