@@ -10,6 +10,9 @@ element size h) and ``interface_outer``. Both are adhesive surfaces.
   ``interface_outer``, ``grip``, ``axis``; and the inner edge r = rho, z > z(rho).
 - ``quarter``: the quarter cap x, y >= 0 with mirror faces ``symmetry_0`` (x = 0, normal -x) and
   ``symmetry_1`` (y = 0, normal -y).
+
+The grip face is the disc of radius sqrt(H (2 R - H)) (:func:`grip_radius`, the one home of that
+formula). Netgen is imported only to build or mesh a shape: importing this module does not load it.
 """
 
 from __future__ import annotations
@@ -17,12 +20,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from netgen import occ
-
 from .sizing import maxh
 
 PROBE_SYMMETRIES = ("axisym", "quarter")
 _TOL = 1e-9
+
+
+def grip_radius(radius: float, height: float) -> float:
+    """Radius (mm) of the grip face z = H of the cap of height H of a sphere of radius R (mm),
+    sqrt(H (2 R - H))."""
+    return math.sqrt(height * (2 * radius - height))
 
 
 @dataclass(frozen=True)
@@ -45,9 +52,11 @@ class ProbeGeometry:
 
     @property
     def grip_radius(self) -> float:
-        return math.sqrt(self.height * (2 * self.radius - self.height))
+        return grip_radius(self.radius, self.height)
 
     def occ_geometry(self):
+        from netgen import occ
+
         return occ.OCCGeometry(self.shape, dim=self.dim)
 
     def generate_mesh(self):
@@ -63,9 +72,9 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
             raise ValueError(f"{name}: must be > 0 mm, got {value}")
     if height > radius:
         raise ValueError(f"height: must not exceed the radius {radius} mm, got {height}")
-    grip_radius = math.sqrt(height * (2 * radius - height))
-    if contact_radius >= grip_radius:
-        raise ValueError(f"contact_radius: must be below the grip radius {grip_radius:.6g} mm, "
+    grip = grip_radius(radius, height)
+    if contact_radius >= grip:
+        raise ValueError(f"contact_radius: must be below the grip radius {grip:.6g} mm, "
                          f"got {contact_radius}")
     max_size = max_size or max(contact_size, height / 4)
     if symmetry == "axisym":
@@ -85,6 +94,8 @@ def _on_sphere(x: float, y: float, z: float, R: float) -> bool:
 
 
 def _axisym(R: float, H: float, rho: float, h: float):
+    from netgen import occ
+
     disc = occ.WorkPlane().Circle(0, R, R).Face()
     inner = disc * occ.WorkPlane().Rectangle(rho, H).Face()
     outer = disc * occ.WorkPlane().MoveTo(rho, 0).Rectangle(R - rho, H).Face()
@@ -104,6 +115,8 @@ def _axisym(R: float, H: float, rho: float, h: float):
 
 
 def _quarter(R: float, H: float, rho: float, h: float):
+    from netgen import occ
+
     cap = occ.Sphere(occ.Pnt(0, 0, R), R) * occ.Box(occ.Pnt(0, 0, 0), occ.Pnt(R, R, H))
     cyl = occ.Cylinder(occ.Pnt(0, 0, 0), occ.Z, r=rho, h=H)
     shape = occ.Glue([cap * cyl, cap - cyl])

@@ -5,7 +5,9 @@ elements_per_radius, or h = l / elements_in_cohesive_zone with the cohesive-zone
 l = E* w / sigma^2 (SPEC "Mesh measure"). The probe's refined contact zone has the radius
 ``mesh.contact_radius`` or, if that is 0, 1.25 max(a_Hertz, a_JKR0) capped at 0.8 x the grip
 radius, with the Hertz radius a = sqrt(R d) at the indentation d (or d = (3 F / (4 E* R^1/2))^(2/3)
-at the preload F) and the JKR zero-load radius a0 = (9 pi w R^2 / (2 E*))^(1/3).
+at the preload F) and the JKR zero-load radius a0 = (9 pi w R^2 / (2 E*))^(1/3) (formulas of
+:mod:`ngrve.reference`), and the grip radius sqrt(H (2 R - H)) of the cap of height H
+(:func:`geometry.probe.grip_radius`).
 """
 
 from __future__ import annotations
@@ -20,9 +22,10 @@ import ngsolve as ng
 from geometry.cells import CellGeometry, lattice_cell
 from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell
-from geometry.probe import ProbeGeometry, probe
+from geometry.probe import ProbeGeometry, grip_radius, probe
 from geometry.stats import MeshStatistics, mesh_statistics
 
+from . import reference
 from .config import Config
 from .errors import ConfigError
 
@@ -53,11 +56,10 @@ def auto_contact_radius(config: Config) -> float:
     if load.indentation > 0:
         depth = load.indentation
     else:
-        depth = (3 * load.preload / (4 * E_star * math.sqrt(R))) ** (2 / 3)
-    a_hertz = math.sqrt(R * depth)
-    a_jkr = (9 * math.pi * config.cohesive.work * R**2 / (2 * E_star)) ** (1 / 3)
-    grip_radius = math.sqrt(g.probe_height * (2 * R - g.probe_height))
-    return min(1.25 * max(a_hertz, a_jkr), 0.8 * grip_radius)
+        depth = reference.hertz_indentation(E_star, R, load.preload)
+    a_hertz = reference.hertz_radius(R, depth)
+    a_jkr = reference.jkr_zero_load_radius(config.cohesive.work, R, E_star)
+    return min(1.25 * max(a_hertz, a_jkr), 0.8 * grip_radius(R, g.probe_height))
 
 
 def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:

@@ -2,6 +2,7 @@
 
 - Hertz, rigid flat on an elastic sphere (or rigid sphere on a half-space), no adhesion:
       F = (4/3) E* R^(1/2) d^(3/2),   a = sqrt(R d)                          (a << R)
+  and the indentation at a force F, d = (3 F / (4 E* R^(1/2)))^(2/3)
 - JKR: pull-off (fixed load and fixed grips alike) F = (3/2) pi w R; zero-load contact radius
       a0^3 = 9 pi w R^2 / (2 E*)
 - DMT: F = 2 pi w R
@@ -15,7 +16,9 @@
 - Hillerborg cohesive-zone length l = E* w / sigma^2 (its home is :mod:`ngrve.lengths`;
   re-exported here as :func:`cohesive_zone_length`)
 
-E* is the plane-strain modulus E / (1 - nu^2) (4 mu for an incompressible solid).
+E* is the plane-strain modulus E / (1 - nu^2) (4 mu for an incompressible solid). The module is
+the one home of these formulas (:mod:`ngrve.meshing` sizes the probe's contact zone with the
+Hertz and JKR radii); pure Python, it imports neither Netgen nor NGSolve.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import math
 
 from .lengths import cohesive_zone_length
 
-__all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_radius", "jkr_pull_off",
+__all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius", "jkr_pull_off",
            "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
            "maugis_parameter", "strength_limit"]
 
@@ -32,6 +35,11 @@ __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_radius"
 def hertz_force(E_star: float, R: float, d: float) -> float:
     """Hertz force (N) of indentation d (mm) of a sphere of radius R (mm)."""
     return 4.0 / 3.0 * E_star * math.sqrt(R) * d**1.5
+
+
+def hertz_indentation(E_star: float, R: float, F: float) -> float:
+    """Hertz indentation (mm) of a sphere of radius R (mm) under a force F (N)."""
+    return (3 * F / (4 * E_star * math.sqrt(R))) ** (2 / 3)
 
 
 def hertz_radius(R: float, d: float) -> float:

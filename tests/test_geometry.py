@@ -10,7 +10,8 @@ import pytest
 from geometry.cells import lattice_cell, pillar_array
 from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, lattice_pitch,
                               lattice_vectors, min_periodic_pitch, plane_cell)
-from geometry.probe import probe
+from geometry.probe import grip_radius, probe
+from ngrve import reference
 from geometry.stats import mesh_statistics
 
 R_PILLAR = 0.070
@@ -52,6 +53,13 @@ def test_lattice_pitch_reads_the_spacing():
     assert lattice_pitch(0.256, R_PILLAR, "pitch") == 0.256
     with pytest.raises(ValueError, match="spacing_is"):
         lattice_pitch(0.256, R_PILLAR, "edge")
+
+
+def test_grip_radius_and_hertz_indentation():
+    assert grip_radius(5.0, 5.0) == pytest.approx(5.0, rel=1e-15)  # hemisphere: its equator
+    assert grip_radius(1.0, 0.2) == pytest.approx(0.6, rel=1e-15)  # sqrt(H (2R - H))
+    d = reference.hertz_indentation(0.02, 5.0, 1.2e-4)
+    assert reference.hertz_force(0.02, 5.0, d) == pytest.approx(1.2e-4, rel=1e-14)  # the inverse
 
 
 def _boundary_measure(mesh, names):
