@@ -8,7 +8,7 @@ of the mesh segments along the rim edge (3D) or of the two segments meeting at t
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,9 +23,6 @@ class MeshStatistics:
     mean_edge_length_refined: float  # mm, on the refined interface part
     rim_edge_length: float           # mm, along the rim (nan if the shape has none)
     elements_along_radius: float     # pillar (or contact-zone) radius / mean refined edge length
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 def _boundary_elements(mesh, names: set[str]) -> list[list[int]]:

@@ -42,12 +42,6 @@ class MeshedModel:
     rim_size: float       # mm, requested element size at the rim / in the contact zone
     build_seconds: float  # wall time of geometry + meshing + curving
 
-    @property
-    def refined_regions(self) -> tuple[str, str]:
-        if isinstance(self.geometry, ProbeGeometry):
-            return "interface_contact", "interface_outer"
-        return "interface_pillar", "interface_backing"
-
 
 def auto_contact_radius(config: Config) -> float:
     """Radius of the probe's refined contact zone (mm); see the module docstring."""
