@@ -27,8 +27,8 @@ import math
 
 from .lengths import cohesive_zone_length
 
-__all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius", "jkr_pull_off",
-           "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
+__all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
+           "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
            "maugis_parameter", "strength_limit"]
 
 
