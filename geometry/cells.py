@@ -5,7 +5,8 @@ lying on the plane of the pillar tops at first contact (the approach before cont
 rigid motion). The bottom face is partitioned along the pillar rim(s) r = pillar_radius around
 each pillar centre of the cell (see :mod:`geometry.lattice`). Named shapes:
 
-faces (3D) / edges (2D axisymmetric, coordinates (r, z) as (x, y)):
+faces (3D) / edges (2D axisymmetric, coordinates (r, z) as (x, y)), by the contract of
+:mod:`geometry.names`:
   ``interface_pillar``   bottom face above the pillar tops
   ``interface_backing``  bottom face between the pillars
   ``grip``               top face z = t
@@ -31,6 +32,8 @@ from dataclasses import dataclass, field
 from netgen import occ
 
 from .lattice import PlaneCell, axisym_cell_radius, lattice_vectors, min_periodic_pitch, plane_cell
+from .names import (AXIS, GRIP, INTERFACE_BACKING, INTERFACE_PILLAR, RIM, periodic_name, periodic_side,
+                    symmetry_name)
 from .sizing import maxh
 
 _TOL = 1e-9
@@ -148,18 +151,19 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
     normals = plane.side_normals
     symmetry: dict[str, tuple[float, ...]] = {}
     periodic: dict[str, tuple[float, ...]] = {}
-    side_names = [f"symmetry_{k}" for k in range(n_sides)]
+    side_names = [symmetry_name(k) for k in range(n_sides)]
     if plane.kind == "periodic":
         # sides 0, 2 are identified by a2 and sides 3, 1 by a1 (polygon s, t in [-1/2, 1/2])
-        side_names = ["periodic_2_minus", "periodic_1_plus", "periodic_2_plus", "periodic_1_minus"]
+        side_names = [periodic_side(2, "minus"), periodic_side(1, "plus"), periodic_side(2, "plus"),
+                      periodic_side(1, "minus")]
     for face in solid.faces:
         c = face.center
         if abs(c.z) < _TOL:
-            face.name = "interface_pillar" if _inside_pillar(plane, r, face) else "interface_backing"
+            face.name = INTERFACE_PILLAR if _inside_pillar(plane, r, face) else INTERFACE_BACKING
             if _inside_pillar(plane, rc, face):  # the pillar top, or the collar around its rim
                 face.maxh = maxh(h, 3)
         elif abs(c.z - t) < _TOL:
-            face.name = "grip"
+            face.name = GRIP
         else:
             k = _side_of(plane, c.x, c.y)
             face.name = side_names[k]
@@ -168,16 +172,16 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
     for edge in solid.edges:
         c = edge.center
         if abs(c.z) < _TOL and _on_rim(plane, r, c.x, c.y, edge):
-            edge.name = "rim"
+            edge.name = RIM
             edge.maxh = maxh(h, 3)
     if plane.kind == "periodic":
         a1, a2 = ((*a, 0.0) for a in lattice_vectors(plane.pitch))
         by_name = {f.name: f for f in solid.faces}
-        for k, a in (("1", a1), ("2", a2)):
-            minus, plus = by_name[f"periodic_{k}_minus"], by_name[f"periodic_{k}_plus"]
-            minus.Identify(plus, f"periodic_{k}", occ.IdentificationType.PERIODIC,
+        for k, a in ((1, a1), (2, a2)):
+            minus, plus = by_name[periodic_side(k, "minus")], by_name[periodic_side(k, "plus")]
+            minus.Identify(plus, periodic_name(k), occ.IdentificationType.PERIODIC,
                            occ.gp_Trsf.Translation(occ.gp_Vec(*a)))
-            periodic[f"periodic_{k}"] = a
+            periodic[periodic_name(k)] = a
     return CellGeometry(plane.kind, 3, solid, plane, r, t, h, max_size, grading, symmetry, periodic)
 
 
@@ -220,16 +224,16 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
     collar = collar_radius("axisym", r, plane.pitch, h)
     face = (occ.WorkPlane().MoveTo(0, 0).LineTo(r, 0).LineTo(collar, 0).LineTo(R, 0).LineTo(R, t)
             .LineTo(0, t).Close().Face())
-    names = ["interface_pillar", "interface_backing", "interface_backing", "symmetry_0", "grip", "axis"]
+    names = [INTERFACE_PILLAR, INTERFACE_BACKING, INTERFACE_BACKING, symmetry_name(0), GRIP, AXIS]
     for edge, name in zip(face.edges, names):
         edge.name = name
     for edge in face.edges[:2]:
         edge.maxh = maxh(h, 2)
     for v in face.vertices:
         if abs(v.p.x - r) < _TOL and abs(v.p.y) < _TOL:
-            v.name = "rim"
+            v.name = RIM
     return CellGeometry("axisym", 2, face, plane, r, t, h, max_size, grading,
-                        symmetry_normals={"symmetry_0": (1.0, 0.0)})
+                        symmetry_normals={symmetry_name(0): (1.0, 0.0)})
 
 
 def pillar_array(kind: str, pillar_radius: float, pitch: float, pillar_height: float,

@@ -26,9 +26,11 @@ import numpy as np
 from netgen import meshing
 
 from .lattice import SQRT3, lattice_vectors, plane_cell
+from .names import periodic_name, periodic_side, symmetry_name
 
-_INTERNAL = {"triangle": ("symmetry_1", "symmetry_2"), "periodic": ("symmetry_0", "symmetry_2")}
-_OUTER = {"triangle": "symmetry_0", "periodic": "symmetry_1"}
+_INTERNAL = {"triangle": (symmetry_name(1), symmetry_name(2)),
+             "periodic": (symmetry_name(0), symmetry_name(2))}
+_OUTER = {"triangle": symmetry_name(0), "periodic": symmetry_name(1)}
 _COUNT = {"triangle": 6, "periodic": 12}
 
 
@@ -42,7 +44,7 @@ def _reflection(p0, normal) -> tuple[np.ndarray, np.ndarray]:
 
 def _wedge_sides(pitch: float):
     cell = plane_cell("wedge", pitch)
-    return {f"symmetry_{k}": (np.array(cell.vertices[k]), cell.side_normals[k]) for k in range(3)}
+    return {symmetry_name(k): (np.array(cell.vertices[k]), cell.side_normals[k]) for k in range(3)}
 
 
 def image_maps(kind: str, pitch: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -89,15 +91,21 @@ def _merge(points: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(unique), index
 
 
+def _translations(pitch: float) -> dict[int, tuple[float, float, float]]:
+    """k -> the lattice translation a_k (k = 1, 2, 3; a3 = a2 - a1) that identifies the
+    hexagonal cell's opposite sides ``periodic_k_minus`` and ``periodic_k_plus``."""
+    a1, a2 = ((*a, 0.0) for a in lattice_vectors(pitch))
+    return {1: a1, 2: a2, 3: (a2[0] - a1[0], a2[1], 0.0)}
+
+
 def _hexagon_sides(pitch: float):
     """Lattice translations that identify the hexagonal cell's opposite sides."""
-    return {k[-1]: np.array(a) for k, a in image_translations(pitch).items()}
+    return {k: np.array(a) for k, a in _translations(pitch).items()}
 
 
 def image_translations(pitch: float) -> dict[str, tuple[float, float, float]]:
     """``periodic_k`` -> the translation from side ``periodic_k_minus`` to ``periodic_k_plus``."""
-    a1, a2 = ((*a, 0.0) for a in lattice_vectors(pitch))
-    return {"periodic_1": a1, "periodic_2": a2, "periodic_3": (a2[0] - a1[0], a2[1], 0.0)}
+    return {periodic_name(k): a for k, a in _translations(pitch).items()}
 
 
 def wedge_images(wedge_mesh, kind: str, pitch: float):
@@ -154,12 +162,13 @@ def wedge_images(wedge_mesh, kind: str, pitch: float):
 
         tree = cKDTree(points)
         for nr, (key, a) in enumerate(_hexagon_sides(pitch).items(), start=1):
-            minus = np.unique(faces[names == f"periodic_{key}_minus"])
-            plus = set(np.unique(faces[names == f"periodic_{key}_plus"]).tolist())
+            minus = np.unique(faces[names == periodic_side(key, "minus")])
+            plus = set(np.unique(faces[names == periodic_side(key, "plus")]).tolist())
             for i in minus:
                 dist, j = tree.query(points[i] + a)
                 if dist > 1e-9 * pitch or j not in plus:
-                    raise RuntimeError(f"periodic_{key}: no image of point {points[i]} on the plus side")
+                    raise RuntimeError(f"{periodic_name(key)}: no image of point {points[i]} "
+                                       "on the plus side")
                 mesh.AddPointIdentification(pids[i], pids[j], identnr=nr,
                                             type=meshing.IdentificationType.PERIODIC)
     return mesh
@@ -177,7 +186,7 @@ def _rename_outer(kind, pitch, points, faces, names):
         for c in centres:
             dist = [abs((c[0] - x0) * nx + (c[1] - y0) * ny)
                     for (x0, y0), (nx, ny) in zip(cell.vertices, cell.side_normals)]
-            labels.append(f"symmetry_{int(np.argmin(dist))}")
+            labels.append(symmetry_name(int(np.argmin(dist))))
     else:
         labels = []
         sides = _hexagon_sides(pitch)
@@ -188,7 +197,7 @@ def _rename_outer(kind, pitch, points, faces, names):
                 for sign, tag in ((-1, "minus"), (1, "plus")):
                     err = abs(s - sign * 0.5)
                     if best is None or err < best[0]:
-                        best = (err, f"periodic_{key}_{tag}")
+                        best = (err, periodic_side(key, tag))
             labels.append(best[1])
     names[outer] = labels
     return names.astype(str)

@@ -4,7 +4,7 @@ The cap of a sphere of radius R (mm) has its lowest point at the origin and its 
 (0, 0, R); it is cut by the plane z = H (the cap height, 0 < H <= R), which is the ``grip`` face
 moved rigidly. The curved surface is split by the cylinder of radius rho (the expected contact
 radius, mm) about the z axis into ``interface_contact`` (rho > radial distance; refined to
-element size h) and ``interface_outer``. Both are adhesive surfaces.
+element size h) and ``interface_outer``. Both are adhesive surfaces (names: :mod:`geometry.names`).
 
 - ``axisym``: the half profile in the (r, z) plane as (x, y), edges ``interface_contact``,
   ``interface_outer``, ``grip``, ``axis``; and the inner edge r = rho, z > z(rho).
@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .names import AXIS, GRIP, INTERFACE_CONTACT, INTERFACE_OUTER, symmetry_name
 from .sizing import maxh
 
 PROBE_SYMMETRIES = ("axisym", "quarter")
@@ -81,7 +82,7 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
         shape, normals = _axisym(radius, height, contact_radius, contact_size), {}
     elif symmetry == "quarter":
         shape = _quarter(radius, height, contact_radius, contact_size)
-        normals = {"symmetry_0": (-1.0, 0.0, 0.0), "symmetry_1": (0.0, -1.0, 0.0)}
+        normals = {symmetry_name(0): (-1.0, 0.0, 0.0), symmetry_name(1): (0.0, -1.0, 0.0)}
     else:
         raise ValueError(f"symmetry: unknown {symmetry!r} (allowed: {', '.join(PROBE_SYMMETRIES)})")
     dim = 2 if symmetry == "axisym" else 3
@@ -104,11 +105,11 @@ def _axisym(R: float, H: float, rho: float, h: float):
         pts = [(v.p.x, v.p.y) for v in edge.vertices]
         c = edge.center
         if all(abs(x) < _TOL for x, _ in pts):
-            edge.name = "axis"
+            edge.name = AXIS
         elif all(abs(y - H) < _TOL for _, y in pts):
-            edge.name = "grip"
+            edge.name = GRIP
         elif all(_on_sphere(x, 0.0, y, R) for x, y in pts) and not all(abs(x - rho) < _TOL for x, _ in pts):
-            edge.name = "interface_contact" if c.x < rho else "interface_outer"
+            edge.name = INTERFACE_CONTACT if c.x < rho else INTERFACE_OUTER
             if c.x < rho:
                 edge.maxh = maxh(h, 2)
     return shape
@@ -124,14 +125,14 @@ def _quarter(R: float, H: float, rho: float, h: float):
         c = face.center
         pts = [(v.p.x, v.p.y, v.p.z) for v in face.vertices]
         if abs(c.x) < _TOL:
-            face.name = "symmetry_0"
+            face.name = symmetry_name(0)
         elif abs(c.y) < _TOL:
-            face.name = "symmetry_1"
+            face.name = symmetry_name(1)
         elif abs(c.z - H) < _TOL:
-            face.name = "grip"
+            face.name = GRIP
         elif pts and all(_on_sphere(*p, R) for p in pts):
             inside = math.hypot(c.x, c.y) < rho
-            face.name = "interface_contact" if inside else "interface_outer"
+            face.name = INTERFACE_CONTACT if inside else INTERFACE_OUTER
             if inside:
                 face.maxh = maxh(h, 3)
     return shape

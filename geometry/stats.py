@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .names import INTERFACE_BACKING, INTERFACE_PILLAR
+
 
 @dataclass(frozen=True)
 class MeshStatistics:
@@ -47,8 +49,8 @@ def _mean_length(points: np.ndarray, pairs) -> float:
     return float(np.linalg.norm(points[idx[:, 0]] - points[idx[:, 1]], axis=1).mean())
 
 
-def mesh_statistics(mesh, radius: float, refined: str = "interface_pillar",
-                    outside: str = "interface_backing") -> MeshStatistics:
+def mesh_statistics(mesh, radius: float, refined: str = INTERFACE_PILLAR,
+                    outside: str = INTERFACE_BACKING) -> MeshStatistics:
     """Statistics of an NGSolve mesh whose refined surface region ``refined`` (of radius
     ``radius``, mm) meets the surface region ``outside`` along the rim."""
     from ngsolve import BND

@@ -22,6 +22,7 @@ import ngsolve as ng
 from geometry.cells import CellGeometry, lattice_cell
 from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell
+from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
 from geometry.probe import ProbeGeometry, grip_radius, probe
 from geometry.stats import MeshStatistics, mesh_statistics
 
@@ -108,9 +109,9 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
     seconds = time.perf_counter() - start
     h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
     if isinstance(geometry, ProbeGeometry):
-        stats = mesh_statistics(mesh, geometry.contact_radius, "interface_contact", "interface_outer")
+        stats = mesh_statistics(mesh, geometry.contact_radius, *PROBE_INTERFACE)
     else:
-        stats = mesh_statistics(mesh, geometry.pillar_radius)
+        stats = mesh_statistics(mesh, geometry.pillar_radius, *LATTICE_INTERFACE)
     log.info("mesh %s: %d elements, %.2f elements along the radius, %.3f s",
              getattr(geometry, "kind", "probe"), stats.elements, stats.elements_along_radius, seconds)
     return MeshedModel(geometry, mesh, stats, h, seconds)
@@ -140,14 +141,14 @@ def column_model(radius: float, length: float, h: float) -> MeshedModel:
     for edge in shape.edges:
         c = edge.center
         if abs(c.y) < 1e-9:
-            edge.name = "interface_contact"
+            edge.name = INTERFACE_CONTACT
             edge.maxh = h
         elif abs(c.y - length) < 1e-9:
-            edge.name = "grip"
+            edge.name = GRIP
         elif abs(c.x) < 1e-9:
-            edge.name = "axis"
+            edge.name = AXIS
         else:
-            edge.name = "side"
+            edge.name = SIDE
     geo = ProbeGeometry("axisym", 2, shape, radius=radius, height=length, contact_radius=radius,
                         contact_size=h, max_size=4 * h, grading=0.3)
     mesh = ng.Mesh(geo.generate_mesh())

@@ -10,6 +10,7 @@ import pytest
 from geometry.cells import lattice_cell, pillar_array
 from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, lattice_pitch,
                               lattice_vectors, min_periodic_pitch, plane_cell)
+from geometry import names as contract
 from geometry.probe import grip_radius, probe
 from ngrve import reference
 from geometry.stats import mesh_statistics
@@ -60,6 +61,21 @@ def test_grip_radius_and_hertz_indentation():
     assert grip_radius(1.0, 0.2) == pytest.approx(0.6, rel=1e-15)  # sqrt(H (2R - H))
     d = reference.hertz_indentation(0.02, 5.0, 1.2e-4)
     assert reference.hertz_force(0.02, 5.0, d) == pytest.approx(1.2e-4, rel=1e-14)  # the inverse
+
+
+def test_boundary_name_contract():
+    # the literal names the solver, the history files and user scripts rely on
+    assert contract.interface_region("lattice") == "interface_pillar|interface_backing"
+    assert contract.interface_region("probe") == "interface_contact|interface_outer"
+    assert contract.interface_parts("probe") == ("interface_contact", "interface_outer")
+    assert (contract.GRIP, contract.AXIS, contract.RIM) == ("grip", "axis", "rim")
+    assert contract.symmetry_name(2) == "symmetry_2"
+    assert contract.periodic_name(3) == "periodic_3"
+    assert contract.periodic_side(1, "minus") == "periodic_1_minus"
+    with pytest.raises(ValueError, match="side"):
+        contract.periodic_side(1, "left")
+    with pytest.raises(ValueError, match="model"):
+        contract.interface_region("column")
 
 
 def _boundary_measure(mesh, names):

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 PURE = ("ngrve.config", "geometry.lattice")
-HOMES = ("ngrve.lengths", "ngrve.reference", "geometry.probe")  # the one homes of shared formulas
+HOMES = ("ngrve.lengths", "ngrve.reference", "geometry.probe", "geometry.names")  # the one homes of shared formulas
 
 
 def _loaded_heavy(modules: tuple[str, ...]) -> list[str]:
