@@ -7,7 +7,7 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   ``command_line``; ``created`` (ISO 8601, UTC); ``config_toml`` (the resolved config);
   ``complete`` (0 while running or after a crash, 1 once the run returned); ``resumed`` (how
   many times the run was resumed); ``force_unit_of`` ("pillar" or "probe").
-- ``history/``: one row per converged step, one dataset per :class:`~ngrve.protocol.StepRecord`
+- ``history/``: one row per converged step, one dataset per :class:`~ngrve.solve.protocol.StepRecord`
   field (``displacement`` in mm, ``force`` in N per pillar or per probe, energies in N mm, ...),
   all attached to the dimension scale ``history/step``, so that
   ``xarray.open_dataset(path, engine="h5netcdf", group="history")`` reads them as one table.
@@ -21,7 +21,11 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   ``elements`` and the ``boundary_elements`` with ``boundary_names``.
 - ``snapshots/NNNN`` (NNNN = the step): the coefficient vector ``solution`` of the (u, p)
   Taylor-Hood space (the displacement components, then the pressure), the interface history
-  per quadrature point (``max_opening``, ``bonded``, bond positions and normals) and, as
+  per quadrature point (``max_separation``, the largest effective separation since bonding,
+  written ``max_opening`` before 2026-12-17 and still read under that name; ``bonded``, bond
+  positions and normals), the state of the solver a resume needs (``kept_tangent``, the values
+  of a tangent kept for reuse, ``kept_solver``, ``linear_skip``, ``linear_backoff``; Riks
+  path-following: ``riks_direction``, ``riks_start``) and, as
   attributes, the ``labels`` (first_contact, max_compression, peak, every, last), the grip
   ``displacement`` and the protocol ``state`` (JSON) from which ``ngrve run --resume`` goes on.
   A snapshot counts once its attribute ``written`` is 1.
@@ -62,6 +66,9 @@ UNITS = {
     "external_work": "N mm", "jump": "1", "kinetic_energy": "N mm", "viscous_energy": "N mm",
     "lowest_z": "mm",
     "velocity": "mm/s", "acceleration": "mm/s^2", "opening_at_last_step": "mm",
+    "gap_at_last_step": "mm", "max_separation": "mm", "kept_tangent": "N/mm (displacement rows)",
+    "kept_solver": "1", "linear_skip": "1", "linear_backoff": "1", "riks_direction": "1",
+    "riks_start": "mm (displacement components), MPa (pressure)",
     "pull_off_force": "N", "pull_off_displacement": "mm", "max_compression_force": "N",
     "max_compression_displacement": "mm", "separation_displacement": "mm",
     "apparent_pull_off_stress": "MPa", "wall_time_total": "s", "setup_time": "s", "dofs": "1",

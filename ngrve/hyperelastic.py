@@ -43,6 +43,7 @@ logger = logging.getLogger(__name__)
 AXES = ("x", "y", "z")
 COMPILE_MODES = ("auto", "real", "none")
 AUTO_COMPILE_DOFS = 2500
+AXIS_TOL = 1e-12  # mm: points with r below this are on the axis
 # bulk energies compiled to machine code, by field layout and shear modulus (see
 # compiled_bulk_energy)
 _COMPILED: dict[tuple, CF] = {}
@@ -111,19 +112,20 @@ class MixedField:
         *u, p = parts
         return u, p
 
-    def displacement(self, u) -> CF:
-        """Displacement vector CF (3 components in 3D; (u_r, u_z) axisymmetric)."""
-        return CF(tuple(u))
-
-    def deformation_gradient(self, u) -> CF:
-        """3x3 F = I + grad u (3D) or the axisymmetric F with the hoop stretch 1 + u_r / r."""
+    def deformation_gradient(self, u, on_axis: bool = False) -> CF:
+        """3x3 F = I + grad u (3D) or the axisymmetric F with the hoop stretch 1 + u_r / r;
+        ``on_axis``: the hoop stretch's limit 1 + du_r/dr at r = 0 (for drawing and
+        post-processing at points on the axis; quadrature never evaluates there)."""
         if not self.axisymmetric:
             return Id(3) + CF(tuple(grad(ui) for ui in u), dims=(3, 3))
         ur, uz = u
         r = ng.x
         gr, gz = grad(ur), grad(uz)
+        hoop = ur / r
+        if on_axis:
+            hoop = ng.IfPos(r - AXIS_TOL, ur / ng.IfPos(r - AXIS_TOL, r, 1.0), gr[0])
         return CF((1 + gr[0], 0, gr[1],
-                   0, 1 + ur / r, 0,
+                   0, 1 + hoop, 0,
                    gz[0], 0, 1 + gz[1]), dims=(3, 3))
 
     def volume_weight(self) -> CF | float:

@@ -133,16 +133,16 @@ class History:
         return self._deformed(which)[0]
 
     def _deformed(self, which):
-        """(DeformedState, the snapshot's arrays)."""
+        """(DeformedState, the snapshot's arrays, the field holding the state)."""
         import ngsolve as ng
 
-        from .hyperelastic import MixedField, NeoHookean
+        from .hyperelastic import NeoHookean
+        from .physics.adhesion import problem_field
 
         info = self.find_snapshot(which)
         arrays = self.snapshot(info.step)
         mesh = self.mesh()
-        axisymmetric = mesh.dim == 2
-        field_ = MixedField(mesh, order=self.config.mesh.order, axisymmetric=axisymmetric)
+        field_, _ = problem_field(self.config, mesh)
         vec = arrays["solution"]
         if vec.size != field_.gfu.vec.size:
             raise HistoryFileError(f"{self.path}: snapshot {info.step} has {vec.size} values, the "
@@ -150,61 +150,52 @@ class History:
         field_.gfu.vec.FV().NumPy()[:] = vec
         u, p = field_.fields()
         displacement = ng.GridFunction(ng.VectorH1(mesh, order=field_.order), "displacement")
-        for target, source in zip(displacement.components, u):
-            target.vec.data = source.vec
         pressure = ng.GridFunction(ng.H1(mesh, order=field_.order - 1), "pressure")
-        pressure.vec.data = p.vec
-        F = field_.deformation_gradient(u)
-        if axisymmetric:  # hoop stretch 1 + u_r / r -> 1 + du_r/dr on the axis (drawing at r = 0)
-            ur, uz = u
-            gr, gz = ng.grad(ur), ng.grad(uz)
-            hoop = ng.IfPos(ng.x - 1e-12, ur / ng.IfPos(ng.x - 1e-12, ng.x, 1.0), gr[0])
-            F = ng.CF((1 + gr[0], 0, gr[1], 0, 1 + hoop, 0, gz[0], 0, 1 + gz[1]), dims=(3, 3))
+        if field_.periodic:  # identified DOFs take their values through the periodic space
+            displacement.Set(ng.CF(tuple(u)))
+            pressure.Set(p)
+        else:
+            for target, source in zip(displacement.components, u):
+                target.vec.data = source.vec
+            pressure.vec.data = p.vec
+        F = field_.deformation_gradient(u, on_axis=True)
         sigma = NeoHookean(self.config.material.shear_modulus).cauchy(F, p)
-        return DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), axisymmetric), arrays
-
+        state = DeformedState(info, mesh, displacement, pressure, sigma, ng.Det(F), field_.axisymmetric)
+        return state, arrays, field_
 
     def interface(self, which: int | str = "peak") -> dict[str, np.ndarray]:
         """Per interface quadrature point of a snapshot (the history's own points): reference
-        position ``x``, ``y`` (3D) or ``r`` (axisymmetric) in mm, current ``opening`` g (mm; the
-        signed distance to the rigid surface), ``max_opening`` m (mm), ``bonded`` (0/1) and
-        ``damage`` = 1 - secant stiffness / K of the law (0 intact, 1 separated)."""
+        position ``x``, ``y`` (3D) or ``r`` (axisymmetric) in mm, current ``gap`` g (mm; the
+        signed distance to the rigid surface), ``max_separation`` m (mm; the largest effective
+        separation since bonding), ``bonded`` (0/1) and ``damage`` = 1 - secant stiffness / K of
+        the law (0 intact, 1 separated)."""
         import ngsolve as ng
-        from ngsolve.comp import IntegrationRuleSpaceSurface
+
+        from geometry.names import interface_region
 
         from .cohesive import make_law
+        from .physics.interface import Interface, interface_rule_order
         from .surfaces import rigid_surface
 
-        state, arrays = self._deformed(which)
-        mesh, cfg = state.mesh, self.config
-        names = ("interface_contact|interface_outer" if cfg.geometry.model == "probe"
-                 else "interface_pillar|interface_backing")
-        region = mesh.Boundaries(names)
-        from .adhesion import interface_rule_order
-
+        state, arrays, field_ = self._deformed(which)
+        cfg = self.config
         order = int(self.attrs.get("interface_rule_order", interface_rule_order(cfg.mesh.order)))
-        space = IntegrationRuleSpaceSurface(mesh, order=order, definedon=region)
-        gf = ng.GridFunction(space)
-        if arrays["max_opening"].size != gf.vec.size:
+        law = make_law(cfg.cohesive)
+        interface = Interface(field_, rigid_surface(cfg.geometry), law, cfg.cohesive.activation,
+                              0.0, cfg.cohesive.shear_ratio,
+                              state.mesh.Boundaries(interface_region(cfg.geometry.model)),
+                              cfg.mesh.order, rule_order=order)
+        m = np.asarray(arrays["max_separation" if "max_separation" in arrays else "max_opening"])
+        size = interface.history.m.vec.size
+        if m.size != size:
             raise HistoryFileError(f"{self.path}: interface history of snapshot {state.snapshot.step} "
-                                   f"has {arrays['max_opening'].size} points, the mesh gives {gf.vec.size}")
-        surface = rigid_surface(cfg.geometry)
-        u = state.displacement
-        X = (ng.x, ng.y, ng.z)[: mesh.dim]
-        current = [X[i] + u[i] for i in range(mesh.dim)]
-        gap = surface.gap_axisymmetric(*current) if state.axisymmetric else surface.gap(*current)
-
-        def values(cf):
-            gf.Set(cf, definedon=region)
-            return gf.vec.FV().NumPy().copy()
-
+                                   f"has {m.size} points, the mesh gives {size}")
+        values = interface.history.values
         out = {("r" if state.axisymmetric else "x"): values(ng.x)}
         if not state.axisymmetric:
             out["y"] = values(ng.y)
-        out["opening"] = values(gap)
-        m = np.asarray(arrays["max_opening"])
-        out["max_opening"], out["bonded"] = m, np.asarray(arrays["bonded"])
-        law = make_law(cfg.cohesive)
+        out["gap"] = interface.gap_values()
+        out["max_separation"], out["bonded"] = m, np.asarray(arrays["bonded"])
         safe = np.where(m > 0, m, 1.0)
         secant = np.where(m > 0, np.asarray(law.traction(safe)) / (law.stiffness * safe), 1.0)
         out["damage"] = np.where(out["bonded"] > 0, np.clip(1 - secant, 0, 1), 0.0)
@@ -285,10 +276,3 @@ def _version() -> str:
     from . import __version__
 
     return __version__
-
-
-def read_summary(path: str | os.PathLike) -> dict:
-    """Summary figures, ``complete``, the config and the history arrays of a history file."""
-    h = open_history(path)
-    return {"complete": h.complete, "config_toml": h.attrs["config_toml"], "summary": h.summary,
-            "history": h.history}

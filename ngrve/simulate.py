@@ -21,12 +21,13 @@ from typing import Callable
 
 import numpy as np
 
-from .adhesion import AdhesionProblem, interface_rule_order
 from .config import Config
 from .errors import NgrveError
 from .history import HistoryWriter, part_path
 from .meshing import MeshedModel, build_mesh
-from .protocol import ProtocolState, RunResult, StepRecord, run_protocol
+from .physics.adhesion import AdhesionProblem
+from .physics.interface import interface_rule_order
+from .solve.protocol import Protocol, ProtocolState, RunResult, StepRecord
 from .runtime import task_manager
 
 log = logging.getLogger(__name__)
@@ -62,8 +63,8 @@ class Simulation:
 class _Snapshots:
     """Decides which accepted steps are kept as snapshots and writes them."""
 
-    def __init__(self, writer: HistoryWriter, problem: AdhesionProblem, every: int):
-        self.writer, self.problem, self.every = writer, problem, every
+    def __init__(self, writer: HistoryWriter, checkpoint: Callable[[], dict], every: int):
+        self.writer, self.checkpoint, self.every = writer, checkpoint, every
         self.peak: tuple[int, dict, dict] | None = None
         self.peak_written = -1
         self.last_step = -1
@@ -78,7 +79,7 @@ class _Snapshots:
             labels.append("every")
         state = dataclasses.asdict(st)
         at_peak = rec.force > 0 and rec.force >= st.peak_f
-        arrays = self.problem.checkpoint() if (at_peak or labels) else None
+        arrays = self.checkpoint() if (at_peak or labels) else None
         if at_peak:
             self.peak = (rec.step, arrays, state)
         elif self.peak is not None and self.peak[0] > self.peak_written:
@@ -97,7 +98,7 @@ class _Snapshots:
         if self.peak is not None and self.peak[0] > self.peak_written:
             self._write_peak()
         if self.last_step >= 0:
-            self.writer.snapshot(self.last_step, ["last"], self.problem.checkpoint(),
+            self.writer.snapshot(self.last_step, ["last"], self.checkpoint(),
                                  self.last_state, exclusive=True)
 
 
@@ -137,12 +138,12 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     stored = h.mesh_vertices()
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
 
-    def prepare(problem: AdhesionProblem, writer: HistoryWriter) -> None:
-        mine = np.array([v.point for v in problem.model.mesh.vertices])
+    def prepare(protocol: Protocol, writer: HistoryWriter) -> None:
+        mine = np.array([v.point for v in protocol.problem.model.mesh.vertices])
         if stored is not None and (stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)):
             raise HistoryFileError(f"--resume: the mesh rebuilt from the stored config differs from "
                                    f"the one in {part} (another netgen version?)")
-        problem.load_checkpoint(arrays)
+        protocol.load_checkpoint(arrays)
         writer.truncate(rows)
 
     return _run(h.config, final, callback, command_line, resume=(prepare, state, records))
@@ -164,10 +165,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             state = records = None
             if resume is not None:
                 prepare, state, records = resume
-                prepare(problem, writer)
-            setup = time.perf_counter() - start
-            log.info("set-up %.2f s, %d DOFs", setup, problem.field.ndof)
-            snapshots = _Snapshots(writer, problem, config.output.snapshot_every) if writer else None
+            snapshots = None
 
             def on_step(rec: StepRecord) -> None:
                 if writer:
@@ -175,8 +173,18 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                 if callback:
                     callback(rec)
 
-            result = run_protocol(problem, on_step, state=state, history=records,
-                                  on_accept=snapshots.on_accept if snapshots else None)
+            def on_accept(rec: StepRecord, st: ProtocolState) -> None:
+                if snapshots:
+                    snapshots.on_accept(rec, st)
+
+            protocol = Protocol(problem, on_step, state=state, history=records, on_accept=on_accept)
+            if resume is not None:
+                prepare(protocol, writer)
+            setup = time.perf_counter() - start
+            log.info("set-up %.2f s, %d DOFs", setup, problem.field.ndof)
+            if writer:
+                snapshots = _Snapshots(writer, protocol.checkpoint, config.output.snapshot_every)
+            result = protocol.run()
             if snapshots:
                 snapshots.finish()
         sim = Simulation(config, model, problem, result, problem.field.ndof, setup,

@@ -262,7 +262,7 @@ def plot_section(state, path: str | os.PathLike, window: float | None = None,
 
 
 def plot_interface(history, which: int | str = "peak", path: str | os.PathLike = "interface.png") -> str:
-    """The interface at a snapshot: opening g (mm) and damage (0 intact .. 1 separated) of every
+    """The interface at a snapshot: gap g (mm) and damage (0 intact .. 1 separated) of every
     interface quadrature point, over the reference bottom face (3D: a map; axisymmetric:
     against r)."""
     import numpy as np
@@ -273,16 +273,16 @@ def plot_interface(history, which: int | str = "peak", path: str | os.PathLike =
     if "r" in data:
         fig, (a, b) = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True, constrained_layout=True)
         order = np.argsort(data["r"])
-        a.plot(data["r"][order], data["opening"][order] * 1e3, ".", ms=3)
-        a.set_ylabel("opening g (um)")
+        a.plot(data["r"][order], data["gap"][order] * 1e3, ".", ms=3)
+        a.set_ylabel("gap g (um)")
         b.plot(data["r"][order], data["damage"][order], ".", ms=3, color="C3")
         b.set_ylabel("damage")
         b.set_xlabel("r (mm)")
     else:
         fig, (a, b) = plt.subplots(1, 2, figsize=(9.6, 4.2), constrained_layout=True)
-        for ax, key, label, cmap in ((a, "opening", "opening g (um)", "viridis"),
+        for ax, key, label, cmap in ((a, "gap", "gap g (um)", "viridis"),
                                      (b, "damage", "damage", "magma_r")):
-            scale = 1e3 if key == "opening" else 1.0
+            scale = 1e3 if key == "gap" else 1.0
             sc = ax.scatter(data["x"], data["y"], c=data[key] * scale, s=6, cmap=cmap)
             fig.colorbar(sc, ax=ax, label=label)
             ax.set_aspect("equal")

@@ -24,10 +24,10 @@ import sys
 import tempfile
 import time
 
-from ngrve.adhesion import AdhesionProblem
+from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
-from ngrve.protocol import run_protocol
+from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
 OUT = pathlib.Path(__file__).parent / "out"

@@ -45,10 +45,10 @@ import math
 import pathlib
 import time
 
-from ngrve.adhesion import AdhesionProblem
+from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh, column_model
-from ngrve.protocol import run_protocol
+from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
 OUT = pathlib.Path(__file__).parent / "out"

@@ -97,9 +97,9 @@ class _Interrupt(Exception):
 def run_case(name: str) -> dict:
     """The figures of case ``name`` run with the current code."""
     if name.startswith("column"):
-        from ngrve.adhesion import AdhesionProblem
+        from ngrve.physics.adhesion import AdhesionProblem
         from ngrve.meshing import column_model
-        from ngrve.protocol import run_protocol
+        from ngrve.solve.protocol import run_protocol
         from ngrve.runtime import task_manager
 
         config = _config(name)

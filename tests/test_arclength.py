@@ -19,10 +19,10 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from ngrve.adhesion import AdhesionProblem
+from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import column_model
-from ngrve.protocol import run_protocol
+from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
 A, L, MU = 1.0, 10.0, 0.005

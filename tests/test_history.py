@@ -20,7 +20,7 @@ import pytest
 from ngrve.config import load_config
 from ngrve.errors import NgrveError
 from ngrve.history import SCHEMA, UNITS
-from ngrve.protocol import StepRecord
+from ngrve.solve.protocol import StepRecord
 from ngrve.results import HistoryFileError, open_history
 from ngrve.simulate import simulate
 
@@ -208,6 +208,39 @@ def test_sigkill_mid_retract_then_resume(run, tmp_path):
     assert len(again.stderr.strip().splitlines()) == 1
 
 
+class _Interrupt(Exception):
+    pass
+
+
+@pytest.mark.parametrize("stage", ["retract", "follow"])
+def test_resume_continues_bit_identically(run, tmp_path, stage):
+    """A run interrupted after a step of the given stage (displacement-controlled retraction, or
+    path-following, whose constraint and kept tangent are checkpointed too) and resumed from its
+    last snapshot gives the uninterrupted run's history to the last bit (one thread)."""
+    from ngrve.simulate import resume
+
+    _, sim = run
+    h = sim.result.history
+    peak = max(range(len(h)), key=lambda i: h[i].force)
+    # retract: early in the retraction; follow: past the peak (path-following begins where the
+    # retract branch softens, before the peak)
+    stop_at = next(r.step for r in h if r.phase == "retract") + 3 if stage == "retract" else peak + 8
+    out = tmp_path / "cut.h5"
+
+    def stop(rec):
+        if rec.step >= stop_at:
+            raise _Interrupt
+
+    with pytest.raises(_Interrupt):
+        simulate(load_config(None, FAST), str(out), callback=stop)
+    again = resume(out).result
+    for name in ("displacement", "force", "newton_iterations", "factorizations", "step_size"):
+        np.testing.assert_array_equal([getattr(r, name) for r in again.history],
+                                      [getattr(r, name) for r in sim.result.history], err_msg=name)
+    assert again.pull_off_force == sim.result.pull_off_force
+    assert (again.steps, again.rejected_steps) == (sim.result.steps, sim.result.rejected_steps)
+
+
 def test_other_schema_is_refused(run, tmp_path):
     path, _ = run
     old = tmp_path / "old.h5"
@@ -292,3 +325,46 @@ def test_section_picture(run, tmp_path):
     png = plot_section(open_history(path).deformed("peak"), tmp_path / "section.png", window=0.2)
     img = matplotlib.image.imread(png)[..., :3]
     assert (img.max(axis=-1) - img.min(axis=-1) > 0.2).mean() > 0.05  # coloured field drawn
+
+
+def test_periodic_snapshot_opens(tmp_path):
+    """A state of the periodic cell (hexagonal, from wedge images, 3 el/r) reopens from its
+    file alone: the rebuilt field is periodic (the displacement at a point of a side face
+    periodic_k_minus equals that at its image on periodic_k_plus, to 1e-9 of the largest
+    displacement; read through a non-periodic space, the identified DOFs would be off), and J
+    averages to 1."""
+    import ngsolve as ng
+
+    from geometry.images import image_translations
+    from geometry.names import periodic_side
+
+    out = tmp_path / "periodic.h5"
+
+    def stop(rec):
+        if rec.step >= 1:
+            raise _Interrupt
+
+    config = load_config(None, ["geometry.cell=periodic", "mesh.build=wedge_images",
+                                "mesh.elements_per_radius=3", "solver.threads=1"])
+    with pytest.raises(_Interrupt):
+        simulate(config, str(out), callback=stop)
+    h = open_history(out)
+    state = h.deformed("first_contact")
+    mesh, u = state.mesh, state.displacement
+    umax = float(np.max(np.abs(u.vec.FV().NumPy())))
+    assert umax > 0
+    pitch = config.geometry.pitch
+    checked = 0
+    for name, a in image_translations(pitch).items():
+        k = name.split("_")[1]
+        face = mesh.Boundaries(periodic_side(k, "minus"))
+        points = {v for el in face.Elements() for v in el.vertices}
+        for v in list(points)[:20]:
+            x, y, z = mesh[v].point
+            here = np.array(u(mesh(x, y, z)))
+            there = np.array(u(mesh(x + a[0], y + a[1], z + a[2])))
+            np.testing.assert_allclose(here, there, rtol=0, atol=1e-9 * umax)
+            checked += 1
+    assert checked >= 30
+    J = ng.Integrate(state.J, mesh) / ng.Integrate(1, mesh)
+    assert J == pytest.approx(1.0, abs=1e-6)

@@ -15,7 +15,8 @@ from ngsolve import CF, Id, cos, pi, sin, sqrt, x, y, z
 from ngsolve.meshes import MakeStructured2DMesh, MakeStructured3DMesh
 from netgen.occ import X, Y, Z, Box, OCCGeometry, Pnt, Rectangle
 
-from ngrve import newton
+from ngrve.solve import newton
+from ngrve.solve.linear import DirectSolver, dof_weights
 from ngrve import hyperelastic
 from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 
@@ -44,9 +45,10 @@ def _reaction(form, field, component, boundary):
 
 def _stretch_path(field, form, component, boundary, coord, lam, length, scales):
     """Ramp the grip displacement to (lam - 1) * length in a few steps; return the result."""
-    weights = newton.dof_weights(field.space, scales)
-    linear = newton.DirectSolver()
+    weights = dof_weights(field.space, scales)
+    linear = DirectSolver()
     free = field.space.FreeDofs()
+    system = newton.Equilibrium(form, field.gfu.vec, free, weights, linear)
     target = ng.GridFunction(field.space)
     increment = field.gfu.vec.CreateVector()
     for s in np.linspace(0, 1, 5)[1:]:
@@ -55,8 +57,8 @@ def _stretch_path(field, form, component, boundary, coord, lam, length, scales):
         target.components[component].Set((stretch - 1) * coord,
                                          definedon=field.mesh.Boundaries(boundary))
         increment.data = target.vec - field.gfu.vec
-        assert newton.predict(form, field.gfu, free, increment, linear)
-        result = newton.solve(form, field.gfu, free, weights, tol=1e-10, linear=linear)
+        assert newton.predict(form, field.gfu.vec, free, increment, linear)
+        result = newton.solve(system, newton.NewtonOptions(tol=1e-10))
         assert result.converged, result
     return result
 
@@ -129,9 +131,9 @@ def _manufactured_solve(field, material, u_exact, F_exact, p_exact, order=8):
         field.gfu.components[k].Set(uk)  # start from the interpolant; Dirichlet data included
     n_u = len(u_exact)
     h3 = 1.0 / ng.Integrate(1, field.mesh)
-    weights = newton.dof_weights(field.space, {**{k: material.mu * 1e-3 for k in range(n_u)},
-                                               n_u: 1e-3 / h3})
-    result = newton.solve(form, field.gfu, field.space.FreeDofs(), weights, tol=1e-8)
+    weights = dof_weights(field.space, {**{k: material.mu * 1e-3 for k in range(n_u)}, n_u: 1e-3 / h3})
+    system = newton.Equilibrium(form, field.gfu.vec, field.space.FreeDofs(), weights, DirectSolver())
+    result = newton.solve(system, newton.NewtonOptions(tol=1e-8))
     assert result.converged, result
     u_h, p_h = field.fields()
     G = field.deformation_gradient(u_h) - F_exact

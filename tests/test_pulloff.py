@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ngrve import reference
-from ngrve.adhesion import AdhesionProblem
+from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
 from ngrve.runtime import task_manager

@@ -103,7 +103,7 @@ Draw(peak.pull_stress, peak.mesh, deformation=peak.displacement, name="sigma_zz"
 # %%
 problem = sim.problem
 problem.load_checkpoint(history.snapshot("peak"))
-Draw(problem.opening(), sim.model.mesh, draw_vol=False, name="opening")
+Draw(problem.gap(), sim.model.mesh, draw_vol=False, name="gap")
 
 # %% [markdown]
 # ## The history as an animation (interpolated between snapshots)

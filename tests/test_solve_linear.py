@@ -1,10 +1,10 @@
-"""The direct-solver chain of ngrve.newton: a solver that fails once is tried again later."""
+"""The direct-solver chain of ngrve.solve.linear: a solver that fails once is tried again later."""
 
 import ngsolve as ng
 import numpy as np
 from netgen.geom2d import unit_square
 
-from ngrve import newton
+from ngrve.solve.linear import DirectSolver
 
 
 class _Flaky:
@@ -41,7 +41,7 @@ def test_failed_solver_is_tried_again_after_a_backoff():
     exact = rhs.CreateVector()
     exact.data = mat.Inverse(free, inverse="umfpack") * rhs
     flaky = _Flaky(mat, failing={1, 2})
-    linear = newton.DirectSolver()
+    linear = DirectSolver()
     out = rhs.CreateVector()
     used = []
     for _ in range(16):
@@ -67,7 +67,7 @@ def test_refactorisation_in_place_solves_the_new_values():
     a = ng.BilinearForm(ng.grad(u) * ng.grad(v) * ng.dx + c * u * v * ng.dx)
     rhs = ng.LinearForm(v * ng.dx).Assemble().vec
     for inverse in ("sparsecholesky", "umfpack"):
-        linear = newton.DirectSolver(inverse)
+        linear = DirectSolver(inverse)
         out, exact = rhs.CreateVector(), rhs.CreateVector()
         kept = []
         for value in (1.0, 400.0):

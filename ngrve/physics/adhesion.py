@@ -1,0 +1,353 @@
+"""The adhesion problem: incompressible substrate + cohesive interface against a rigid surface.
+
+Total potential (N mm) of the substrate cell, stationary in (u, p):
+
+    Pi(u, p; d) = int_Omega L(F, p) dV + int_Gamma phi(g(X + u); m, b) dA
+                  + 1/2 kappa int_Sigma (u . n)^2 dA  [+ rate terms]
+
+with the bulk Lagrangian L of :mod:`ngrve.hyperelastic`, the interface potential phi of
+:mod:`ngrve.physics.interface` (reference area dA of the substrate's interface faces), and a
+normal penalty kappa = MIRROR_PENALTY mu / h on mirror faces that are not axis-aligned (Sigma;
+axis-aligned mirrors fix one component exactly). The rate terms of :mod:`ngrve.physics.rates`
+(Newmark inertia, interface viscosity, the relaxation drag) are added where the run uses them.
+The grip face is moved rigidly: u = (0, 0, d) (3D) or (0, d) (axisymmetric), d in mm, positive
+away from the rigid surface. Axisymmetric integrals carry 2 pi r.
+
+The force on the grip, F = <R(u), e_grip> (the residual tested with the indicator of the grip
+DOFs of the pulling component, N), is tensile positive; divided by the pillars the cell holds it
+is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
+
+The problem composes its parts and owns none of their concerns: the field and bulk
+(:mod:`ngrve.hyperelastic`), the :class:`~ngrve.physics.interface.Interface` with its history,
+the rate terms, the energies (:class:`Energies`, from the very integrands that are solved), and
+the linear and nonlinear solvers (:mod:`ngrve.solve`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import ngsolve as ng
+import numpy as np
+
+from geometry.names import AXIS, GRIP, interface_region
+from geometry.probe import ProbeGeometry
+from ngrve.cohesive import make_law
+from ngrve.config import Config
+from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
+from ngrve.meshing import MeshedModel
+from ngrve.solve import newton
+from ngrve.solve.linear import DirectSolver, dof_weights
+from ngrve.surfaces import rigid_surface
+
+from .interface import Interface
+from .rates import InterfaceDrag, InterfaceViscosity, Newmark
+
+log = logging.getLogger(__name__)
+
+_ALIGNED = 1e-12
+MIRROR_PENALTY = 1e6  # normal penalty on inclined mirror faces, in units of mu / h (measured on the
+# wedge in compression: 1e4 -> 1e5 moved the force by 1.6e-4, 1e5 -> 1e6 by 1.6e-5)
+# the force scale of the Newton merit: the larger of the preload and FORCE_SCALE x sigma x the
+# interface area (N)
+FORCE_SCALE = 0.01
+CONTACT_STIFFNESS = (10.0, 100.0)  # automatic K_c: max(10 K, 100 mu / h) (N/mm^3)
+# names of old checkpoint arrays (files of schema 0.2 before the rename), by current name
+_OLD_NAMES = {"max_separation": "max_opening", "gap_at_last_step": "opening_at_last_step"}
+
+
+def mirror_constraints(geometry, dim: int, axisymmetric: bool):
+    """(Dirichlet patterns by component, inclined mirror normals by face name): the grip holds
+    every component; an axis-aligned mirror face holds its normal component; the axis holds
+    u_r; other mirror faces get the normal penalty."""
+    comps = ("x", "y", "z")[:dim]
+    fixed: dict[str, list[str]] = {c: [GRIP] for c in comps}
+    inclined: dict[str, tuple[float, ...]] = {}
+    for name, normal in geometry.symmetry_normals.items():
+        aligned = [i for i, n in enumerate(normal) if abs(abs(n) - 1) < _ALIGNED]
+        if aligned:
+            fixed[comps[aligned[0]]].append(name)
+        else:
+            inclined[name] = normal
+    if axisymmetric:
+        fixed["x"].append(AXIS)
+    return {c: "|".join(v) for c, v in fixed.items()}, inclined
+
+
+def is_periodic(config: Config) -> bool:
+    """Whether the run's cell has periodic side faces (the lattice's periodic cell)."""
+    return config.geometry.model == "lattice" and config.geometry.cell == "periodic"
+
+
+def problem_field(config: Config, mesh, geometry=None) -> tuple[MixedField, dict]:
+    """The Taylor-Hood field of a run on ``mesh`` and the inclined mirror faces; with
+    ``geometry``, its constraints (Dirichlet data do not change the DOFs: the stored-state
+    reader builds its field with this, without them)."""
+    axisymmetric = mesh.dim == 2
+    fixed, inclined = mirror_constraints(geometry, mesh.dim, axisymmetric) if geometry else ({}, {})
+    periodic = is_periodic(config)
+    if geometry is not None and periodic != bool(getattr(geometry, "periodic_pairs", None)):
+        raise ValueError(f"geometry: a {config.geometry.cell!r} cell of model "
+                         f"{config.geometry.model!r} with periodic faces {geometry.periodic_pairs!r}")
+    field = MixedField(mesh, order=config.mesh.order, axisymmetric=axisymmetric, fixed=fixed,
+                       periodic=periodic)
+    return field, inclined
+
+
+class Energies:
+    """Bulk elastic energy and interface potential (N mm of the cell) of the current state, each
+    evaluated by a form holding the same integrand that the problem solves (its own quadrature
+    rules)."""
+
+    def __init__(self, field, material, bulk, interface_density, ds):
+        self.field = field
+        self.bulk = ng.BilinearForm(field.space, symmetric=True)
+        self.bulk += ng.Variation(bulk * ng.dx)
+        self.interface = ng.BilinearForm(field.space, symmetric=True)
+        self.interface += ng.Variation(interface_density * ds)
+        u, p = field.fields()
+        self._bulk_now = bulk_energy(field, material, u, p).Compile()
+
+    def __call__(self) -> tuple[float, float]:
+        vec = self.field.gfu.vec
+        return self.bulk.Energy(vec), self.interface.Energy(vec)
+
+    def admissible(self) -> bool:
+        """False if an element is turned inside out somewhere (J <= 0 at a point of NGSolve's
+        default integration rule, order 5, finer than the form's own): the bulk energy, with
+        its ln J, is not finite there, while the residual, with 1/J, can still vanish, so
+        Newton may converge to such a state (seen after relaxation jumps at the very end of
+        detachment)."""
+        return math.isfinite(ng.Integrate(self._bulk_now * ng.dx, self.field.mesh))
+
+
+class AdhesionProblem:
+    """Forms, fields and history of one simulation; NGSolve objects live here, not in configs."""
+
+    def __init__(self, config: Config, model: MeshedModel):
+        self.config = config
+        self.model = model
+        mesh = model.mesh
+        geo = model.geometry
+        self.is_probe = isinstance(geo, ProbeGeometry)
+        self.axisymmetric = mesh.dim == 2
+        self.fraction = geo.fraction
+        self.mu = config.material.shear_modulus
+        self.pull = 1 if self.axisymmetric else 2  # component index of the grip motion
+        h = model.rim_size
+        c = config.cohesive
+        self.field, self.inclined = problem_field(config, mesh, geo)
+        self.material = NeoHookean(self.mu)
+        self.region = mesh.Boundaries(interface_region("probe" if self.is_probe else "lattice"))
+        K_c = c.contact_stiffness or max(CONTACT_STIFFNESS[0] * c.stiffness,
+                                         CONTACT_STIFFNESS[1] * self.mu / h)
+        self.interface = Interface(self.field, rigid_surface(config.geometry), make_law(c),
+                                   c.activation, K_c, c.shear_ratio, self.region, config.mesh.order)
+        self.law = self.interface.law
+        self.rules = self.interface.rules
+        self.drag = InterfaceDrag(self.interface)
+        self.newmark = (Newmark(self.field, config.material.density, config.solver.newmark_gamma,
+                                config.loading.speed, self.pull)
+                        if config.solver.method == "dynamic" else None)
+        self.viscosity = InterfaceViscosity(self.interface, c.viscosity) if c.viscosity > 0 else None
+        self.form, self.energies = self._forms(h)
+        self.free = self.field.space.FreeDofs()
+        self.linear = DirectSolver(config.solver.inverse)
+        self.weights = dof_weights(self.field.space, self._scales())
+        self.grip_indicator = ng.GridFunction(self.field.space)
+        self.grip_indicator.components[self.pull].Set(1, definedon=mesh.Boundaries(GRIP))
+        self.grip_displacement = 0.0
+        self._residual = self.field.gfu.vec.CreateVector()
+        s = config.solver
+        self.options = newton.NewtonOptions(tol=s.newton_tol, max_iterations=s.max_newton,
+                                            reuse=s.tangent_reuse,
+                                            line_search=s.line_search == "backtracking")
+        self._equilibrium = newton.Equilibrium(self.form, self.field.gfu.vec, self.free,
+                                               self.weights, self.linear)
+
+    # --- set-up ----------------------------------------------------------------------------
+    def _forms(self, h: float):
+        """The total potential as one form, and the energies from the same integrands."""
+        f = self.field
+        u, _ = f.split()
+        weight = f.volume_weight()
+        form = ng.BilinearForm(f.space, symmetric=True)
+        bulk = compiled_bulk_energy(f, self.material, self.config.solver.compile)
+        form += ng.Variation(bulk * ng.dx)
+        ds = self.interface.ds
+        phi = self.interface.potential(u)
+        form += ng.Variation((weight * (phi + self.drag.energy(u))).Compile() * ds)
+        if self.newmark is not None:
+            form += ng.Variation(self.newmark.energy(u).Compile() * ng.dx)
+        if self.viscosity is not None:
+            form += ng.Variation(self.viscosity.energy(u).Compile() * ds)
+        kappa = MIRROR_PENALTY * self.mu / h
+        for name, normal in self.inclined.items():
+            un = sum(ni * ui for ni, ui in zip(normal, u))
+            form += ng.Variation((0.5 * kappa * weight * un * un).Compile()
+                                 * ng.ds(definedon=self.model.mesh.Boundaries(name)))
+        return form, Energies(f, self.material, bulk, (weight * phi).Compile(), ds)
+
+    def _scales(self) -> dict[int, float]:
+        c = self.config
+        geo = self.model.geometry
+        area = math.pi * geo.contact_radius**2 * self.fraction if self.is_probe else geo.area
+        force = max(c.loading.preload * self.fraction, c.cohesive.strength * area * FORCE_SCALE)
+        volume = ng.Integrate(self.field.volume_weight(), self.model.mesh)
+        n_u = self.model.mesh.dim
+        return {**{k: force for k in range(n_u)}, n_u: volume}
+
+    # --- kinematics of the solution ------------------------------------------------------------
+    def gap(self, u=None):
+        """The gap g(X + u) (CF) of trial functions ``u`` or of the solution."""
+        if u is None:
+            u, _ = self.field.fields()
+        return self.interface.gap(u)
+
+    # --- time steps (dynamic, viscous) -----------------------------------------------------------
+    @property
+    def dynamic(self) -> bool:
+        return self.newmark is not None
+
+    @property
+    def timed(self) -> bool:
+        """Whether steps are time steps (dynamic or viscous)."""
+        return self.newmark is not None or self.viscosity is not None
+
+    def begin_time_step(self, dt: float) -> None:
+        """Set the rate terms for a step of dt seconds from the last accepted state."""
+        for term in (self.newmark, self.viscosity):
+            if term is not None:
+                term.begin(dt)
+
+    def end_time_step(self) -> float:
+        """After a converged time step (before :meth:`commit`): update velocity and acceleration;
+        return the viscous dissipation of the step (N mm of the cell)."""
+        if self.newmark is not None:
+            self.newmark.end()
+        return self.viscosity.end() if self.viscosity is not None else 0.0
+
+    def kinetic_energy(self) -> float:
+        """1/2 rho int |v|^2 dV of the cell (N mm); 0 unless dynamic."""
+        return self.newmark.kinetic_energy() if self.newmark is not None else 0.0
+
+    # --- load and solve ----------------------------------------------------------------------
+    def set_grip(self, d: float, predictor: str = "tangent") -> None:
+        """Move the grip to d (mm); the rest of the body follows a predictor.
+
+        ``"tangent"``: the tangent predictor (:func:`ngrve.solve.newton.predict`); ``"rigid"``:
+        the whole substrate translates with the grip (the direction of a detaching state, used
+        for jumps where the tangent is near singular); ``"free"``: the stress-free substrate
+        translated rigidly to d (u = d along the pull, p = 0), the state after a complete
+        detachment.
+        """
+        gfu = self.field.gfu
+        if predictor == "free":
+            gfu.vec[:] = 0.0
+            gfu.components[self.pull].vec.data = d * self._ones_pull()
+        elif predictor == "rigid":
+            gfu.components[self.pull].vec.data += (d - self.grip_displacement) * self._ones_pull()
+        else:
+            target = ng.GridFunction(self.field.space)
+            target.vec.data = gfu.vec
+            target.components[self.pull].Set(d, definedon=self.model.mesh.Boundaries(GRIP))
+            increment = gfu.vec.CreateVector()
+            increment.data = target.vec - gfu.vec
+            if not newton.predict(self.form, gfu.vec, self.free, increment, self.linear):
+                gfu.vec.data += increment
+        self.grip_displacement = d
+
+    def _ones_pull(self):
+        ones = self.field.gfu.components[self.pull].vec.CreateVector()
+        one = ng.GridFunction(self.field.gfu.components[self.pull].space)
+        one.Set(1.0)
+        ones.data = one.vec
+        return ones
+
+    def solve(self, max_iterations: int | None = None, reuse: float | None = None) -> newton.NewtonResult:
+        """Damped Newton from the current state at fixed grip (``reuse``: tangent reuse factor,
+        default ``solver.tangent_reuse``)."""
+        o = self.options
+        if max_iterations is not None or reuse is not None:
+            o = newton.NewtonOptions(o.tol, max_iterations or o.max_iterations,
+                                     o.reuse if reuse is None else reuse, o.line_search, o.min_alpha)
+        return newton.solve(self._equilibrium, o)
+
+    def solve_along(self, constraint, tau: float) -> newton.NewtonResult:
+        """One path-following step of size ``tau`` (:mod:`ngrve.solve.arclength`) from the
+        current (converged) state, the grip displacement an unknown; on success the grip is at
+        the new d, on failure the start of the step is restored."""
+        constraint.begin()
+        system = newton.Bordered(self.form, self.field.gfu.vec, self.free, self.weights,
+                                 self.linear, self.grip_indicator.vec, constraint, tau,
+                                 self.grip_displacement, self.options.tol)
+        result = newton.solve_bordered(system, self.options)
+        self.grip_displacement = system.d if result.converged else constraint.d_n
+        return result
+
+    def admissible(self) -> bool:
+        """False if an element is turned inside out (:meth:`Energies.admissible`)."""
+        return self.energies.admissible()
+
+    # --- figures -------------------------------------------------------------------------------
+    def force(self) -> float:
+        """Grip force of the cell (N, tensile positive)."""
+        self.form.Apply(self.field.gfu.vec, self._residual)
+        return ng.InnerProduct(self._residual, self.grip_indicator.vec)
+
+    def force_per_unit(self) -> float:
+        """Force per pillar (lattice) or on the whole probe (probe), N."""
+        return self.force() / self.fraction
+
+    def state(self):
+        """The interface figures of the current state (:class:`InterfaceState`)."""
+        return self.interface.state()
+
+    def lowest_z(self) -> float:
+        return self.interface.lowest_z()
+
+    def commit(self) -> None:
+        """Accept the converged state: bond closed points, raise the damage history."""
+        if self.viscosity is not None:
+            self.viscosity.commit()
+        self.interface.commit()
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def _history_fields(self) -> dict:
+        fields = dict(self.interface.history.fields())
+        for term in (self.newmark, self.viscosity):
+            if term is not None:
+                fields.update(term.fields())
+        return fields
+
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        """Everything a restart needs, as arrays: the (u, p) coefficient vector ``solution``, the
+        grip displacement and the per-quadrature-point history."""
+        out = {"solution": self.field.gfu.vec.FV().NumPy().copy(),
+               "grip_displacement": np.array(self.grip_displacement)}
+        for name, gf in self._history_fields().items():
+            out[name] = gf.vec.FV().NumPy().copy()
+        return out
+
+    def load_checkpoint(self, data) -> None:
+        """Restore a :meth:`checkpoint` (arrays must come from the same mesh and order)."""
+        target = {"solution": self.field.gfu.vec, **{k: gf.vec for k, gf in self._history_fields().items()}}
+        for name, vec in target.items():
+            key = name if name in data or name not in _OLD_NAMES else _OLD_NAMES[name]
+            values = np.asarray(data[key])
+            if values.shape != (vec.size,):
+                raise ValueError(f"checkpoint: {name} has {values.shape} values, the problem "
+                                 f"needs {vec.size} (different mesh or order?)")
+            vec.FV().NumPy()[:] = values
+        self.grip_displacement = float(np.asarray(data["grip_displacement"]))
+
+    def save(self):
+        vec = self.field.gfu.vec.CreateVector()
+        vec.data = self.field.gfu.vec
+        return vec, self.grip_displacement
+
+    def restore(self, saved) -> None:
+        vec, d = saved
+        self.field.gfu.vec.data = vec
+        self.grip_displacement = d

@@ -1,0 +1,241 @@
+"""The cohesive interface of the substrate: kinematics, the potential phi, and its history.
+
+At a point X of the substrate's interface faces (reference area dA, names of
+:mod:`geometry.names`), displaced by u (mm):
+
+- the gap g = g(X + u) (mm), the signed distance to the rigid surface of :mod:`ngrve.surfaces`
+  (negative = penetration); its unit normal n = grad g / |grad g| (central differences);
+- the slip since bonding s = (x - x_b) - ((x - x_b) . n_b) n_b, |s|^2 (mm^2), with the position
+  x_b and surface normal n_b stored when the point bonded;
+- the effective separation e = sqrt(max(g, 0)^2 + beta |s|^2) (mm) that drives damage;
+- the potential phi(g, s; m, b) (N/mm) of :mod:`ngrve.cohesive`.
+
+History per interface quadrature point (:class:`InterfaceHistory`, on an
+``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
+bond flag b (0/1), e at the last accepted step (mm), x_b and n_b; it changes only when a step is
+accepted (:meth:`Interface.commit`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import ngsolve as ng
+import numpy as np
+from ngsolve.comp import IntegrationRuleSpaceSurface
+
+from ngrve.cohesive import dissipated_energy_density, effective_separation, interface_potential
+
+log = logging.getLogger(__name__)
+
+CLOSED_GAP = 1e-12  # mm: a point whose gap is at most this has touched (contact activation)
+NORMAL_STEP = 1e-7  # mm, central-difference step of the surface normal grad g / |grad g|
+
+
+def interface_rule_order(order: int) -> int:
+    """Order k of the interface quadrature space (``IntegrationRuleSpaceSurface``) whose points
+    carry the damage history, for elements of ``order``: k = 2 x order, NGSolve's triangle rule
+    of degree 2k (25 points for P2). From degree 8 on these are collapsed (Duffy) Gauss rules:
+    invariant under swapping a triangle's vertices 1 and 2 (the collapse is at vertex 0), not
+    under other renumberings. Mirrored copies of surface triangles must therefore swap vertices
+    1 and 2 (geometry/images.py does), or the cells built from wedge images would sample the
+    kinked contact and cohesive integrand at points that are not mirror images (measured with
+    the swap 0-1: wedge vs triangle cell 0.14% apart in compression, the triangle's solution
+    0.75% off mirror symmetry at 0.25 um indentation; with 1-2: 1.6e-7). The symmetric rules of
+    degree <= 6 (12 points) avoid the question but sample the contact edge coarsely: the
+    nominal pull-off moved by 2.2% at 6 elements along the radius."""
+    return 2 * order
+
+
+@dataclass(frozen=True)
+class InterfaceState:
+    """Interface figures of the current state (areas in mm^2 of the cell, energy in N mm)."""
+
+    contact_area: float     # g <= 0
+    bonded_area: float      # b = 1
+    damaged_area: float     # bonded, past the peak
+    open_bonded_area: float  # bonded, inside the cohesive range (m below the separation)
+    dissipated_energy: float
+    separation_change: float  # largest |e - e_last| / limit over bonded points in the cohesive range
+
+
+class InterfaceHistory:
+    """The per-quadrature-point history of the interface region (see the module docstring)."""
+
+    def __init__(self, mesh, region, order: int, rule_order: int | None = None):
+        rule_order = interface_rule_order(order) if rule_order is None else rule_order
+        self.space = IntegrationRuleSpaceSurface(mesh, order=rule_order, definedon=region)
+        self.region = region
+        self.rules = self.space.GetIntegrationRules()
+        self.m = ng.GridFunction(self.space, "max_separation")
+        self.b = ng.GridFunction(self.space, "bonded")
+        self.e_last = ng.GridFunction(self.space, "separation_at_last_step")
+        dim = mesh.dim
+        self.x_bond = [ng.GridFunction(self.space, f"bond_position_{i}") for i in range(dim)]
+        self.n_bond = [ng.GridFunction(self.space, f"bond_normal_{i}") for i in range(dim)]
+        self._scratch = ng.GridFunction(self.space)
+
+    def values(self, cf) -> np.ndarray:
+        """The values of ``cf`` at the history's points (a copy)."""
+        self._scratch.Set(cf, definedon=self.region)
+        return self._scratch.vec.FV().NumPy().copy()
+
+    def fields(self) -> dict[str, ng.GridFunction]:
+        """The history by checkpoint name."""
+        fields = {"max_separation": self.m, "bonded": self.b, "separation_at_last_step": self.e_last}
+        fields.update({f"bond_position_{i}": gf for i, gf in enumerate(self.x_bond)})
+        fields.update({f"bond_normal_{i}": gf for i, gf in enumerate(self.n_bond)})
+        return fields
+
+
+class Interface:
+    """Kinematics, potential and history of the interface of one problem.
+
+    ``surface`` is the rigid surface (:func:`ngrve.surfaces.rigid_surface`), ``law`` the
+    cohesive law, ``activation`` one of "contact", "always", "none", ``penalty`` the contact
+    stiffness K_c (N/mm^3), ``shear_ratio`` beta, ``region`` the interface boundary, ``order``
+    the element order (``rule_order``: the quadrature order of the history, default
+    :func:`interface_rule_order`).
+    """
+
+    def __init__(self, field, surface, law, activation: str, penalty: float, shear_ratio: float,
+                 region, order: int, rule_order: int | None = None):
+        self.field = field
+        self.surface = surface
+        self.law = law
+        self.activation = activation
+        self.penalty = penalty
+        self.shear_ratio = shear_ratio
+        self.axisymmetric = field.axisymmetric
+        self.history = InterfaceHistory(field.mesh, region, order, rule_order)
+        self.region = region
+        self.rules = self.history.rules
+        self.m, self.b = self.history.m, self.history.b
+        self.ds = ng.ds(definedon=region, intrules=self.rules)
+        u, _ = field.fields()
+        # compiled CFs of the current solution (they follow gfu in place)
+        self.gap_cf = self.gap(u).Compile()
+        self.separation_cf = self.separation(u).Compile()
+        self.bond_cfs = [cf.Compile() for cf in list(self.position(u)) + self._normal(u)]
+        self._start()
+
+    # --- kinematics (of trial functions or of the solution) ----------------------------------
+    def position(self, u):
+        """Current position X + u (tuple of CFs; axisymmetric: (r, z))."""
+        X = (ng.x, ng.y, ng.z)
+        return tuple(X[i] + u[i] for i in range(len(u)))
+
+    def _gap_at(self, x):
+        return self.surface.gap_axisymmetric(*x) if self.axisymmetric else self.surface.gap(*x)
+
+    def gap(self, u):
+        """The gap g(X + u) (CF)."""
+        return self._gap_at(self.position(u))
+
+    def slip2(self, u):
+        """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF)."""
+        h = self.history
+        slip = [xi - xb for xi, xb in zip(self.position(u), h.x_bond)]
+        normal = sum(si * ni for si, ni in zip(slip, h.n_bond))
+        return sum(si * si for si in slip) - normal * normal
+
+    def separation(self, u):
+        """Effective separation e (CF) that drives damage."""
+        return effective_separation(self.gap(u), self.slip2(u), self.shear_ratio, self.law)
+
+    def _normal(self, u):
+        """Central-difference gradient of g at X + u (CFs), unit length."""
+        x = self.position(u)
+        h = NORMAL_STEP
+        grad = []
+        for i in range(len(x)):
+            plus = tuple(xj + (h if j == i else 0.0) for j, xj in enumerate(x))
+            minus = tuple(xj - (h if j == i else 0.0) for j, xj in enumerate(x))
+            grad.append((self._gap_at(plus) - self._gap_at(minus)) / (2 * h))
+        norm = ng.sqrt(sum(gi * gi for gi in grad) + 1e-30)
+        return [gi / norm for gi in grad]
+
+    def potential(self, u):
+        """phi(g, s; m, b) (N/mm; CF) of the displacement ``u`` (trial functions)."""
+        return interface_potential(self.law, self.gap(u), self.slip2(u), self.m, self.b,
+                                   self.penalty, self.shear_ratio)
+
+    # --- values at the history's points --------------------------------------------------------
+    def gap_values(self) -> np.ndarray:
+        return self.history.values(self.gap_cf)
+
+    def separation_values(self) -> np.ndarray:
+        return self.history.values(self.separation_cf)
+
+    # --- history ---------------------------------------------------------------------------------
+    def _start(self) -> None:
+        """The history at first contact: nothing damaged; bonded everywhere ("always") or where
+        the gap is closed ("contact")."""
+        h = self.history
+        h.m.vec[:] = 0.0
+        h.b.vec[:] = 0.0
+        if self.activation == "always":
+            self._bond(np.ones(h.b.vec.size, dtype=bool))
+        elif self.activation == "contact":
+            self._bond(self.gap_values() <= CLOSED_GAP)
+        h.e_last.Set(self.separation_cf, definedon=self.region)
+
+    def _bond(self, new: np.ndarray) -> None:
+        """Bond the points ``new`` (mask) where they are now: store position and surface normal."""
+        h = self.history
+        b = h.b.vec.FV().NumPy()
+        new = new & (b == 0) if self.activation == "contact" else new
+        if not new.any():
+            return
+        for store, cf in zip(h.x_bond + h.n_bond, self.bond_cfs):
+            store.vec.FV().NumPy()[new] = self.history.values(cf)[new]
+        b[new] = 1.0
+
+    def commit(self) -> None:
+        """Accept the converged state: bond closed points, raise the damage history."""
+        h = self.history
+        if self.activation == "contact":
+            self._bond(self.gap_values() <= CLOSED_GAP)
+        h.e_last.Set(self.separation_cf, definedon=self.region)
+        if self.activation != "none":
+            m, b = h.m.vec.FV().NumPy(), h.b.vec.FV().NumPy()
+            np.maximum(m, np.where(b > 0, h.e_last.vec.FV().NumPy(), 0.0), out=m)
+
+    # --- figures ---------------------------------------------------------------------------------
+    def state(self) -> InterfaceState:
+        """Interface figures; ``separation_change`` compares the change of effective separation e
+        since the last accepted step with peak/2 (points below the peak) or (separation -
+        peak)/8 (softening points), so that both the peak and the softening are resolved."""
+        law, h = self.law, self.history
+        e = self.separation_values()
+        before = h.e_last.vec.FV().NumPy()
+        lo = np.minimum(e, before)
+        active = (h.b.vec.FV().NumPy() > 0) & (lo < law.separation_opening)
+        limit = np.where(lo < law.peak_opening, 0.5 * law.peak_opening,
+                         (law.separation_opening - law.peak_opening) / 8)
+        change = float(np.max((np.abs(e - before) / limit)[active])) if active.any() else 0.0
+        w = self.field.volume_weight()
+        mesh = self.field.mesh
+
+        def integral(cf):
+            return ng.Integrate((w * cf) * self.ds, mesh)
+
+        g = self.gap_cf
+        contact = integral(ng.IfPos(-g, 1.0, 0.0))
+        bonded = integral(self.b)
+        damaged = integral(self.b * ng.IfPos(self.m - law.peak_opening, 1.0, 0.0))
+        open_bonded = integral(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
+                               * ng.IfPos(law.separation_opening - self.separation_cf, 1.0, 0.0))
+        dissipated = integral(dissipated_energy_density(law, self.m, self.b))
+        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
+
+    def traction_free(self) -> bool:
+        """Whether no interface point is inside the cohesive range (every gap >= the separation
+        opening): the interface then carries no traction."""
+        return bool(np.all(self.gap_values() >= self.law.separation_opening))
+
+    def lowest_z(self) -> float:
+        """z of the lowest point of the interface face in the current state (mm; pillar tops,
+        or the flat surface, at z = 0), over the history's points."""
+        return float(np.min(self.history.values(self.bond_cfs[self.field.mesh.dim - 1])))

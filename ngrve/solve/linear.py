@@ -1,0 +1,164 @@
+"""Direct solves of the Taylor-Hood tangents: the first of sparsecholesky, pardiso, umfpack that
+solves accurately, each factorisation refactorised in place for the next tangent.
+
+A solve K x = r on the free DOFs counts as failed when it raises, gives non-finite values, or
+leaves a relative linear residual |K x - r| / |r| above ``check_tol`` (1e-6). Also the row weights
+of the Newton merit (:func:`dof_weights`): 1 / force scale (N) on displacement rows, 1 / volume
+scale (mm^3) on constraint rows.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+INVERSES = ("sparsecholesky", "pardiso", "umfpack")
+
+
+class DirectSolver:
+    """Factorises tangents with the first direct solver that gives a finite, accurate solve.
+
+    ``inverse="auto"`` tries sparsecholesky (fastest on the symmetric indefinite Taylor-Hood
+    tangents when it works; being an LDL^T without pivoting it can meet a zero pivot), then
+    pardiso (needs the ``fast`` extra, mkl), then umfpack. A solve counts as failed when it
+    raises, gives non-finite values, or leaves a relative linear residual above ``check_tol``.
+    A solver that failed is passed over for the next RETRY_AFTER factorisations, twice as many
+    after each further failure (and RETRY_AFTER again after a success), then tried again: one
+    near-singular tangent (an unstable detachment) does not leave the rest of the run on the
+    slowest solver. The last candidate is never passed over.
+
+    Each solver's factorisation object is kept and refactorised in place (``Update()``) when the
+    next tangent is the same matrix on the same free DOFs (the sparsity pattern is that of the
+    form, fixed for a run): the fill-reducing ordering and symbolic analysis are then done once
+    per run, not once per tangent (nominal wedge, 3813 DOFs, 2 threads: sparsecholesky 18 ms
+    against 30 ms a tangent, pardiso 20 ms against 86 ms). A factorisation that raises is
+    dropped and made afresh next time.
+    """
+
+    RETRY_AFTER = 4
+
+    def __init__(self, inverse: str = "auto", check_tol: float = 1e-6):
+        if inverse != "auto" and inverse not in INVERSES:
+            raise ValueError(f"inverse: unknown {inverse!r} (allowed: auto, {', '.join(INVERSES)})")
+        self.candidates = list(INVERSES) if inverse == "auto" else [inverse]
+        self.check_tol = check_tol
+        self.factorizations = 0
+        self.kept = None  # a checked inverse kept for tangent reuse (see the module docstring)
+        # (factorisation count, vector) solved with the kept inverse by a bordered system
+        self.kept_border: tuple = (-1, None)
+        self.last = ""  # the solver of the last successful factorisation
+        self.used = {name: 0 for name in self.candidates}  # successful factorisations per solver
+        self._skip = {name: 0 for name in self.candidates}  # factorisations still to pass over
+        self._backoff = {name: self.RETRY_AFTER for name in self.candidates}
+        # per solver: (matrix, free-DOF mask, factorisation) to refactorise in place
+        self._factorizations: dict[str, tuple] = {}
+        # wall time (s) spent per kind of work, for benchmarks
+        self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
+
+    @property
+    def name(self) -> str:
+        """The solver most used so far (the first candidate before any factorisation)."""
+        return max(self.candidates, key=lambda n: self.used[n]) if any(self.used.values()) else self.candidates[0]
+
+    def solve(self, mat, freedofs, rhs, out) -> bool:
+        """out <- K^-1 rhs on the free DOFs; False if every candidate failed. The inverse is
+        kept (``kept``) for tangent reuse."""
+        self.kept = self.factor(mat, freedofs, rhs, out)
+        return self.kept is not None
+
+    def solve_kept(self, rhs, out) -> None:
+        """out <- K^-1 rhs with the kept inverse (a back-substitution)."""
+        t0 = time.perf_counter()
+        out.data = self.kept * rhs
+        self.timings["solve"] += time.perf_counter() - t0
+
+    def factor(self, mat, freedofs, rhs, out):
+        """A checked inverse of ``mat`` on the free DOFs, kept for more right-hand sides, with
+        ``out`` <- K^-1 ``rhs`` (the solve that checks it); None if every candidate failed."""
+        free = np.array(list(freedofs), dtype=bool)
+        check = rhs.CreateVector()
+        for name in self.candidates:
+            if self._skip[name] > 0 and name != self.candidates[-1]:
+                self._skip[name] -= 1
+                continue
+            try:
+                t0 = time.perf_counter()
+                inv = self._factorise(name, mat, freedofs, free)
+                t1 = time.perf_counter()
+                self.factorizations += 1
+                out.data = inv * rhs
+                self.timings["factor"] += t1 - t0
+                self.timings["solve"] += time.perf_counter() - t1
+                x = out.FV().NumPy()
+                if np.all(np.isfinite(x)):
+                    check.data = mat * out - rhs
+                    c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
+                    if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
+                        self.last = name
+                        self.used[name] += 1
+                        self._backoff[name] = self.RETRY_AFTER
+                        return inv
+                log.info("direct solver %s gave an inaccurate solve; trying the next", name)
+            except Exception as exc:  # NGSolve raises plain Exceptions from factorisations
+                log.info("direct solver %s failed (%s); trying the next", name, exc)
+                self._factorizations.pop(name, None)
+            self._skip[name] = self._backoff[name]
+            self._backoff[name] *= 2
+        return None
+
+    def checkpoint(self, form) -> dict[str, np.ndarray]:
+        """The solver's state as arrays: passed-over counts and back-off per candidate, and the
+        values of the kept tangent (``form.mat``, the matrix it was factorised from) if one is
+        kept, so that a resumed run reuses the tangent the uninterrupted one would."""
+        out = {"linear_skip": np.array([self._skip[n] for n in self.candidates]),
+               "linear_backoff": np.array([self._backoff[n] for n in self.candidates])}
+        if self.kept is not None:
+            out["kept_tangent"] = form.mat.AsVector().FV().NumPy().copy()
+            out["kept_solver"] = np.array(self.candidates.index(self.last))
+        return out
+
+    def load_checkpoint(self, data, form, vec, freedofs) -> None:
+        """Restore a :meth:`checkpoint`: the counts, and the kept tangent factorised again from
+        its stored values by the solver that made it (not counted: it replaces one made
+        before)."""
+        if "linear_skip" in data:
+            for name, skip, backoff in zip(self.candidates, np.asarray(data["linear_skip"]),
+                                           np.asarray(data["linear_backoff"])):
+                self._skip[name], self._backoff[name] = int(skip), int(backoff)
+        self.kept = None
+        if "kept_tangent" not in data:
+            return
+        form.AssembleLinearization(vec)  # the matrix, whose values are then those stored
+        values = form.mat.AsVector().FV().NumPy()
+        stored = np.asarray(data["kept_tangent"])
+        if stored.shape != values.shape:
+            raise ValueError(f"checkpoint: kept_tangent has {stored.shape} values, the form "
+                             f"needs {values.shape}")
+        values[:] = stored
+        name = self.candidates[int(np.asarray(data["kept_solver"]))]
+        self.kept = self._factorise(name, form.mat, freedofs, np.array(list(freedofs), dtype=bool))
+        self.last = name
+
+    def _factorise(self, name, mat, freedofs, free: np.ndarray):
+        """The factorisation of ``mat`` by solver ``name``: the kept one refactorised in place if
+        it was made for this matrix and these free DOFs, else a new one (then kept)."""
+        kept = self._factorizations.get(name)
+        if kept is not None and kept[0] is mat and np.array_equal(kept[1], free):
+            kept[2].Update()
+            return kept[2]
+        inv = mat.Inverse(freedofs, inverse=name)
+        self._factorizations[name] = (mat, free, inv)
+        return inv
+
+
+def dof_weights(space, scales: dict[int, float]) -> np.ndarray:
+    """Per-DOF weights 1 / scale for the components of a compound space."""
+    w = np.ones(space.ndof)
+    for comp, scale in scales.items():
+        r = space.Range(comp)
+        w[r.start:r.stop] = 1.0 / scale
+    return w

@@ -1,0 +1,311 @@
+"""One damped Newton loop for stationary points of an NGSolve energy form (``Variation``).
+
+Given the residual R(U) = dPi/dU and its tangent K(U) = d^2 Pi/dU^2 assembled by NGSolve, each
+iteration solves K dU = -R on the free DOFs and takes U <- U + alpha dU, with alpha halved from 1
+until the merit m(U) = max_i |w_i R_i| (w_i = 1 / scale of DOF i: force scale for displacement
+rows, volume scale for constraint rows; :func:`ngrve.solve.linear.dof_weights`) drops
+(backtracking on the residual, valid for saddle points too). Converged when m <= tol; stopped as
+"stalled" when m has not fallen by a factor STALL_RATIO over STALL_WINDOW iterations (a
+converging Newton gains orders of magnitude there). The loop returns a :class:`NewtonResult`; it
+never prints.
+
+What differs between its users is a :class:`System`, the hooks of the loop:
+
+- :class:`Equilibrium` (displacement steps and relaxation): the Dirichlet data are fixed, the
+  Newton direction is -K_ff^-1 R_f;
+- :class:`Bordered` (path-following): the grip displacement d is one more unknown, closed by a
+  path constraint c(U) = 0 (:mod:`ngrve.solve.arclength`); each iteration solves the bordered
+  system by two back-substitutions with one factorisation,
+      K_ff a = -R_f,  K_ff b = -(K e)_f,  dU = a + dd (b + e),  dd = -(c + g . a) / (g . (b + e)),
+  g = dc/dU, e the indicator of the grip DOFs of the pulling component; its merit is the larger
+  of the residual merit and tol |c| / (CONSTRAINT_TOL tau); it does not stop on a stall, and it
+  asks its constraint whether a converged state is the path being traced.
+
+Tangent reuse (modified Newton, ``reuse`` = rho > 0): a factorised tangent K(U_k) is kept by the
+:class:`~ngrve.solve.linear.DirectSolver` and used again, also in the next load step, as long as
+every iteration taken with it, the first included, is a full step (alpha = 1) that reduces the
+merit by at least the factor rho (m_new <= rho m); an iteration that contracts less, or whose
+line search fails, drops it, and the next one assembles and factorises afresh. An equilibrium
+solve that fails with reuse is repeated from its start as full Newton (:func:`solve`); a
+bordered one is not (:func:`solve_bordered`): its failure is a fresh tangent's, and the protocol
+cuts its step instead (on the nominal wedge a full-Newton repeat converged after 3 of 17 such
+failures and doubled the cost of the other 14). Assembling the tangent (second derivatives of
+the energy by NGSolve) and factorising it cost about 10 times a residual evaluation here
+(nominal wedge: 20 ms and 18 ms against 3 ms), so a chord iteration that contracts by
+rho <= 0.25 is cheaper than a Newton iteration that would gain the same.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .linear import DirectSolver
+
+log = logging.getLogger(__name__)
+
+# give up when the merit has not fallen by STALL_RATIO over STALL_WINDOW iterations
+STALL_WINDOW = 5
+STALL_RATIO = 0.3
+# backtracking: a step is taken when it lowers the merit by the fraction ARMIJO x alpha, and
+# alpha is halved down to MIN_ALPHA
+ARMIJO = 1e-4
+MIN_ALPHA = 1.0 / 64
+# iterations with a kept tangent count too, up to KEPT_BUDGET x max_iterations in all
+KEPT_BUDGET = 3
+CONSTRAINT_TOL = 1e-6  # |constraint residual| / tau at convergence of a bordered solve
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    converged: bool
+    iterations: int
+    residual: float        # final merit, scaled (dimensionless, compared with tol)
+    # "converged" | "max_iterations" | "line_search" | "stalled" | "not_finite" | "singular",
+    # or the reason a constraint refused a converged state ("unloading")
+    reason: str
+    factorizations: int
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Tolerance and budget of one solve. ``max_iterations`` bounds the fresh tangents;
+    ``reuse`` is the contraction factor rho of tangent reuse (0: a fresh tangent every
+    iteration); ``line_search=False`` is plain Newton (full steps whatever the residual does)."""
+
+    tol: float = 1e-8
+    max_iterations: int = 30
+    reuse: float = 0.0
+    line_search: bool = True
+    min_alpha: float = MIN_ALPHA
+
+
+class System:
+    """The hooks of :func:`iterate` for one kind of solve (see the module docstring).
+
+    The loop calls :meth:`merit` (which also leaves the residual in ``res``), assembles the
+    tangent of ``form`` at ``vec``, solves it into ``du`` and calls :meth:`direction`; then
+    :meth:`mark` before the line search, :meth:`move` for each trial alpha, :meth:`back` to the
+    marked state, and :meth:`accept` on convergence.
+    """
+
+    stalls = True  # whether the loop stops on a stall
+
+    def __init__(self, form, vec, freedofs, weights: np.ndarray, linear: DirectSolver):
+        self.form, self.vec, self.freedofs, self.linear = form, vec, freedofs, linear
+        self.free = np.array(list(freedofs), dtype=bool)
+        self.weights = weights
+        self.res = vec.CreateVector()
+        self.du = vec.CreateVector()
+        self.u0 = vec.CreateVector()
+
+    def residual_merit(self) -> float:
+        """max |w R| over the free DOFs at the current state (R left in ``res``)."""
+        t0 = time.perf_counter()
+        self.form.Apply(self.vec, self.res)
+        self.linear.timings["residual"] += time.perf_counter() - t0
+        r = self.res.FV().NumPy()
+        m = float(np.max(np.abs(self.weights[self.free] * r[self.free]))) if self.free.any() else 0.0
+        return m if math.isfinite(m) else math.inf
+
+    merit = residual_merit
+
+    def direction(self, fresh: bool) -> bool:
+        """Complete the direction from ``du`` = K^-1 R; False if it does not exist."""
+        return True
+
+    def mark(self) -> None:
+        self.u0.data = self.vec
+
+    def move(self, alpha: float) -> None:
+        self.vec.data = self.u0 - alpha * self.du
+
+    def back(self) -> None:
+        self.vec.data = self.u0
+
+    def accept(self) -> str:
+        """"" if a converged state is accepted, else the reason it is not."""
+        return ""
+
+
+class Equilibrium(System):
+    """Equilibrium on the free DOFs with the Dirichlet data fixed (displacement steps)."""
+
+
+class Bordered(System):
+    """Equilibrium with the grip displacement d as unknown, closed by ``constraint`` at step
+    size ``tau`` (:mod:`ngrve.solve.arclength`); ``grip`` is the indicator vector e."""
+
+    stalls = False
+
+    def __init__(self, form, vec, freedofs, weights, linear, grip, constraint, tau: float,
+                 d: float, tol: float):
+        super().__init__(form, vec, freedofs, weights, linear)
+        self.constraint, self.tau, self.tol = constraint, tau, tol
+        self.e = grip
+        self.e_np = grip.FV().NumPy()
+        self.Ke = vec.CreateVector()
+        self.b = vec.CreateVector()
+        self.d = self.d0 = d
+        self.c, self.g = 0.0, None  # constraint residual and gradient, set by merit()
+
+    def merit(self) -> float:
+        self.c, self.g = self.constraint.residual_and_gradient(self.tau)
+        m = self.residual_merit()
+        return max(m, self.tol * abs(self.c) / (CONSTRAINT_TOL * abs(self.tau)))
+
+    def direction(self, fresh: bool) -> bool:
+        linear = self.linear
+        if linear.kept_border[0] != linear.factorizations:
+            # b for this tangent (the factorisation count names it: a refactorisation in place
+            # keeps the inverse object); form.mat is the matrix it was factorised from
+            self.Ke.data = self.form.mat * self.e
+            self.b.data = -1.0 * (linear.kept * self.Ke)
+            linear.kept_border = (linear.factorizations, self.b.CreateVector())
+            linear.kept_border[1].data = self.b
+        else:
+            self.b.data = linear.kept_border[1]
+        self.du.data = -1.0 * self.du
+        a_np, b_np = self.du.FV().NumPy(), self.b.FV().NumPy()
+        t_np = b_np + self.e_np  # d U / d d along the equilibrium tangent
+        denom = float(np.dot(self.g, t_np))
+        if abs(denom) < 1e-300:
+            return False
+        self.dd = (-self.c - float(np.dot(self.g, a_np))) / denom
+        self.dU = a_np + self.dd * t_np
+        return True
+
+    def mark(self) -> None:
+        super().mark()
+        self.d0 = self.d
+
+    def move(self, alpha: float) -> None:
+        self.vec.FV().NumPy()[:] = self.u0.FV().NumPy() + alpha * self.dU
+        self.d = self.d0 + alpha * self.dd
+
+    def back(self) -> None:
+        super().back()
+        self.d = self.d0
+
+    def accept(self) -> str:
+        return self.constraint.accept()
+
+
+def iterate(system: System, options: NewtonOptions,
+            callback: Callable[[int, float, float], None] | None = None) -> NewtonResult:
+    """The damped Newton loop on ``system`` from its current state; ``callback(it, merit,
+    alpha)`` is called after every iteration."""
+    linear, o = system.linear, options
+    start = linear.factorizations
+
+    def result(converged, it, m, reason):
+        return NewtonResult(converged, it, m, reason, linear.factorizations - start)
+
+    if o.reuse <= 0:
+        linear.kept = None
+    m = system.merit()
+    merits = [m]
+    fresh_count = it = 0
+    while True:
+        if m <= o.tol:
+            refused = system.accept()
+            return result(not refused, it, m, refused or "converged")
+        if fresh_count >= o.max_iterations or it >= KEPT_BUDGET * o.max_iterations:
+            return result(False, it, m, "max_iterations")
+        if not math.isfinite(m):
+            return result(False, it, m, "not_finite")
+        fresh = linear.kept is None
+        if fresh:
+            t0 = time.perf_counter()
+            system.form.AssembleLinearization(system.vec)
+            linear.timings["assemble"] += time.perf_counter() - t0
+            fresh_count += 1
+            if not linear.solve(system.form.mat, system.freedofs, system.res, system.du):
+                return result(False, it, m, "singular")
+        else:
+            linear.solve_kept(system.res, system.du)
+        if not system.direction(fresh):
+            return result(False, it, m, "singular")
+        it += 1
+        system.mark()
+        alpha = 1.0
+        while True:
+            system.move(alpha)
+            m_new = system.merit()
+            if m_new <= o.tol or m_new < (1 - ARMIJO * alpha) * m or not o.line_search:
+                break
+            alpha *= 0.5
+            if alpha < o.min_alpha:
+                break
+        if alpha < o.min_alpha:
+            system.back()
+            if fresh:
+                return result(False, it, m, "line_search")
+            linear.kept = None  # the kept tangent does not lead downhill: assemble afresh
+            m = system.merit()
+            continue
+        if o.reuse <= 0 or alpha < 1 or m_new > o.reuse * m:
+            linear.kept = None  # keep a tangent only while full steps with it contract by rho
+        m = m_new
+        merits.append(m)
+        log.debug("newton it %d merit %.3e alpha %.3g%s", it, m, alpha, "" if fresh else " (kept tangent)")
+        if (system.stalls and len(merits) > STALL_WINDOW and m > o.tol
+                and m > STALL_RATIO * merits[-1 - STALL_WINDOW]):
+            return result(False, it, m, "stalled")
+        if callback is not None:
+            callback(it, m, alpha)
+
+
+def solve(system: Equilibrium, options: NewtonOptions,
+          callback: Callable[[int, float, float], None] | None = None) -> NewtonResult:
+    """Damped Newton on an equilibrium ``system``; with tangent reuse, a failed solve is
+    repeated from its start as full Newton (the state is left at the last iterate of a failure)."""
+    if options.reuse <= 0:
+        return iterate(system, options, callback)
+    start = system.vec.CreateVector()
+    start.data = system.vec
+    first = iterate(system, options, callback)
+    if first.converged:
+        return first
+    log.debug("newton with tangent reuse failed (%s); full Newton from the start", first.reason)
+    system.vec.data = start
+    system.linear.kept = None
+    again = iterate(system, NewtonOptions(options.tol, options.max_iterations, 0.0,
+                                          options.line_search, options.min_alpha), callback)
+    return NewtonResult(again.converged, first.iterations + again.iterations, again.residual,
+                        again.reason, first.factorizations + again.factorizations)
+
+
+def solve_bordered(system: Bordered, options: NewtonOptions) -> NewtonResult:
+    """Damped Newton on a bordered ``system``; on failure its state goes back to the start of the
+    step (the constraint's U_n) and no tangent is kept."""
+    result = iterate(system, options)
+    if not result.converged:
+        system.vec.data = system.constraint.U_n
+        system.linear.kept = None
+    return result
+
+
+def predict(form, vec, freedofs, increment, linear: DirectSolver) -> bool:
+    """Tangent predictor for a change of Dirichlet data.
+
+    ``increment`` holds the prescribed change on the Dirichlet DOFs (zero on the free DOFs).
+    With K and R at the current state, the free DOFs move by -K_ff^-1 (R_f + K_fd increment_d),
+    so the first Newton iterate of the new load step starts on the tangent of the path instead
+    of with the whole change concentrated in the elements next to the loaded boundary.
+    Returns False if the tangent could not be factorised (the state is then unchanged).
+    """
+    res = vec.CreateVector()
+    du = vec.CreateVector()
+    form.AssembleLinearization(vec)
+    form.Apply(vec, res)
+    res.data += form.mat * increment
+    if not linear.solve(form.mat, freedofs, res, du):
+        return False
+    vec.data += increment - du
+    return True

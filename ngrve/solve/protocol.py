@@ -1,0 +1,472 @@
+"""The compress-retract protocol as explicit phases, with adaptive steps.
+
+Starting at first contact (grip displacement d = 0 mm; the approach is free rigid motion), the
+grip moves towards the surface (d < 0) until the compressive force reaches the preload (N per
+pillar or per probe; hit within PRELOAD_TOL) or d reaches -indentation, then away from it until
+the surfaces have separated: the force is back to zero (|F| <= SEPARATION_TOL x the larger of
+the pull-off force and the preload) and no bonded interface point is inside the cohesive range.
+
+Phases (:attr:`ProtocolState.stage`), each one kind of step:
+
+- ``compress``: displacement control towards the surface, tangent predictor + damped Newton;
+- ``retract``: displacement control away from it; once the retract branch softens (damage
+  grows, or a tensile force falls) and ``solver.method = "arclength"``, ``follow``;
+- ``follow``: path-following (:mod:`ngrve.solve.arclength`), the grip displacement an unknown;
+  where its arc step has been cut below ARC_COLLAPSE of its first one, the discrete path
+  breaks up (the last ligament, a few quadrature points wide, snaps; on the nominal wedge every
+  step that small was one of that stall, the force within 0.5% over it, at 6, 8 and 10 el/r),
+  and the protocol jumps;
+- ``jump``: a grip step of JUMP_STEP x max_step over an unstable stretch, flagged in the
+  history: straight to the stress-free substrate where that is possible (an exact equilibrium,
+  nothing inside the cohesive range, and the energy stored suffices to break every bond left),
+  else by pseudo-time relaxation (:mod:`ngrve.solve.relaxation`) from a rigid-translation
+  predictor, then from the tangent predictor; if all fail the run stops and says where.
+  Displacement control jumps too, where its steps collapse below ``min_step`` on the retract
+  branch;
+- ``done``: separated, or stopped with a reason.
+
+Step control: a step is cut (x CUT) when Newton fails; its size is ruled by the change of
+effective separation of the bonded points in the cohesive range, measured against half the
+peak opening (below the peak) or an eighth of the softening length (past it), so that the peak
+and the softening branch are resolved: a converged step that changed some point by more than
+STEP_SLACK times that bound is repeated, cut in proportion, and the next step aims at
+STEP_TARGET of it (grown x GROWTH, up to ``loading.max_step``, after an easy step). The slack
+keeps converged steps that overshoot the aim a little (the change is not linear in the step
+size): with a hard bound at 1 (and aim 0.9) repeating those steps was a fifth of the nominal
+run's factorisations.
+
+Every step is accepted on one path (:meth:`Protocol._accept`: commit the interface history,
+record the step, update the peak), after which the phase decides what comes next. The external
+work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated by the
+trapezoidal rule over accepted steps; with the bulk elastic energy, the interface potential and
+the dissipated cohesive energy it closes the energy balance of a path without jumps.
+
+All loop state is in :class:`ProtocolState`, a flat record of numbers, and the arrays of
+:meth:`Protocol.checkpoint` (problem, path constraint, kept tangent): a run checkpointed after
+any accepted step and resumed from it (:mod:`ngrve.simulate`) continues as the uninterrupted one
+(bit for bit with one thread).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+from .arclength import path_constraint
+from .relaxation import relax
+
+log = logging.getLogger(__name__)
+
+PRELOAD_TOL = 0.02     # relative: the preload is reached within 2%
+SEPARATION_TOL = 1e-3  # x max(pull-off, preload): the force is back to zero
+STEP_TARGET = 0.8      # of the opening-change bound, aimed at by the next step
+STEP_SLACK = 1.25      # x the bound: a converged step changing more is repeated smaller (of the
+# nominal run's 51 rejected steps, 23 were over the bound and 16 of those by at most 1.25x)
+ARC_COLLAPSE = 1e-2    # of the first arc step: path-following has collapsed below it
+FIRST_STEP = 0.25      # x max_step: the first compression step, and the first arc step's grip step
+JUMP_STEP = 0.25       # x max_step: the grip step of a jump
+CUT = 0.5              # step factor after a failed solve
+SECOND_CUT = 0.25      # arc step factor after a second failure in a row
+MIN_CUT = 0.2          # smallest factor of a step repeated for its opening change
+GROWTH = 1.5           # step factor after an easy step
+EASY_ITERATIONS = 4    # Newton iterations of an easy step (without tangent reuse)
+EASY_TANGENTS = 2      # fresh tangents of an easy step (with tangent reuse)
+PRELOAD_CUT = (0.1, 0.95)  # bounds of the factor of a step that overshot the preload
+MIN_STEP = 1e-3        # x max_step: displacement steps have collapsed below it
+MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until inertia or
+# viscosity carries the body through an unstable detachment
+UNSEPARATED = (2.0, 50.0)  # not separated by d = 2 |d_min| + 50 x the separation opening
+MAX_STEPS = 4000
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    step: int
+    phase: str                 # "compress" | "retract"
+    displacement: float        # mm, grip, positive away from the surface
+    force: float               # N per pillar (lattice) or whole probe, tensile positive
+    step_size: float           # mm
+    newton_iterations: int
+    factorizations: int
+    residual: float            # final Newton merit (scaled)
+    wall_time: float           # s since the start of the protocol
+    contact_area: float        # mm^2 per pillar / per probe
+    bonded_area: float
+    damaged_area: float
+    dissipated_energy: float   # N mm per pillar / per probe
+    elastic_energy: float      # N mm, bulk, per pillar / per probe
+    interface_energy: float    # N mm, stored in cohesive and contact springs
+    external_work: float       # N mm, int F dd since first contact
+    jump: bool                 # reached by a jump over an unstable stretch
+    kinetic_energy: float = 0.0  # N mm, 1/2 rho int |v|^2 (solver.method = "dynamic")
+    viscous_energy: float = 0.0  # N mm, dissipated by the interface viscosity since first contact
+    lowest_z: float = math.nan   # mm, lowest point of the substrate's interface face (tops at z = 0)
+
+
+@dataclass
+class ProtocolState:
+    """Where the loop stands after an accepted step (plain numbers; see module docstring).
+    Fields added after schema 0.2 was first written have defaults that reproduce the older
+    behaviour on resume."""
+
+    phase: str = "compress"        # direction of the grip: "compress" | "retract"
+    d: float = 0.0                 # mm, grip displacement of the last accepted step
+    force: float = 0.0             # N per unit
+    step: float = 0.0              # mm, next step (signed)
+    d_min: float = 0.0
+    f_min: float = 0.0
+    peak_f: float = 0.0
+    peak_d: float = 0.0
+    external_work: float = 0.0
+    steps: int = 0                 # accepted steps so far
+    rejected: int = 0
+    newton_iterations: int = 0
+    factorizations: int = 0
+    elapsed: float = 0.0           # s of protocol wall time before this (re)start
+    mode: str = "displacement"     # "displacement" | "arclength" (path-following)
+    tau: float = 0.0               # next arc-length step (mm^3 opening / mm Riks)
+    damaged_area: float = 0.0      # mm^2 of the cell at the last accepted step
+    viscous_energy: float = 0.0    # N mm per unit dissipated by the interface viscosity
+    tau_min: float = -1.0          # arc step below which path-following has collapsed (< 0: unset)
+    arc_failures: int = 0          # failed arc steps in a row
+    jump_attempts: list = field(default_factory=list)  # predictors still to try in a jump
+    reason: str = ""               # why the run ended ("" while it goes on)
+    separation: float = math.nan   # mm, grip displacement at separation
+
+    @property
+    def stage(self) -> str:
+        """The phase of the next step: compress | retract | follow | jump | done."""
+        if self.reason:
+            return "done"
+        if self.jump_attempts:
+            return "jump"
+        return "follow" if self.mode == "arclength" else self.phase
+
+
+@dataclass(frozen=True)
+class RunResult:
+    completed: bool
+    reason: str
+    pull_off_force: float           # N (max tensile force), per pillar / per probe
+    pull_off_displacement: float    # mm
+    max_compression_force: float    # N (most negative force)
+    max_compression_displacement: float
+    separation_displacement: float  # mm, nan if not separated
+    steps: int
+    rejected_steps: int
+    newton_iterations: int
+    factorizations: int
+    wall_time: float
+    history: list[StepRecord] = field(repr=False)
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d.pop("history")
+        return d
+
+
+def free_state_reachable(problem, d: float) -> bool:
+    """Whether a jump from the current (converged) state to the stress-free substrate at grip
+    displacement d is possible: that state is an exact equilibrium (no interface point inside
+    the cohesive range: :meth:`Interface.traction_free`) and its energy, every bond broken (w
+    per bonded area), does not exceed the current total energy (the energy stored suffices to
+    break what still holds; a dynamic snap with energy to spare runs through to separation).
+    The state is left unchanged."""
+    if problem.config.cohesive.activation == "none":
+        return False
+    saved = problem.save()
+    elastic, interface = problem.energies()
+    state = problem.state()
+    current = elastic + interface + state.dissipated_energy
+    problem.set_grip(d, "free")
+    free = problem.interface.traction_free()
+    problem.restore(saved)
+    return free and problem.law.work * state.bonded_area <= current
+
+
+def jump_attempts(problem, d: float) -> list[str]:
+    """Predictors tried, in order, to jump to grip displacement d from the current state:
+    the stress-free substrate ("free") where a jump to it is possible
+    (:func:`free_state_reachable`), then relaxation from a rigid translation, then from the
+    tangent predictor."""
+    attempts = ["rigid", "tangent"]
+    if free_state_reachable(problem, d):
+        attempts.insert(0, "free")
+    return attempts
+
+
+class Protocol:
+    """The compress-retract loop on ``problem`` (an :class:`~ngrve.physics.adhesion.
+    AdhesionProblem`); ``callback`` receives every accepted step, ``on_accept(record, state)``
+    too, with the state from which the loop continues (for checkpoints). To resume, pass the
+    ``state`` and ``history`` of a checkpoint and :meth:`load_checkpoint` its arrays."""
+
+    def __init__(self, problem, callback: Callable[[StepRecord], None] | None = None,
+                 min_step: float | None = None, state: ProtocolState | None = None,
+                 history: list[StepRecord] | None = None,
+                 on_accept: Callable[[StepRecord, ProtocolState], None] | None = None):
+        self.problem = problem
+        self.callback, self.on_accept = callback, on_accept
+        cfg = problem.config
+        self.loading, self.solver = cfg.loading, cfg.solver
+        self.max_step = self.loading.max_step
+        self.min_step = min_step or self.max_step * (MIN_TIME_STEP if problem.timed else MIN_STEP)
+        self.per_unit = 1.0 / problem.fraction
+        self.history = list(history or [])
+        self.st = state or ProtocolState(step=-self.max_step * FIRST_STEP)
+        self.st.steps = len(self.history)
+        self.constraint = None  # the path constraint, made on entering "follow"
+        self._t0 = 0.0  # wall clock at the start of run()
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def checkpoint(self) -> dict:
+        """The arrays a resume needs besides the state: the problem's, the path constraint's and
+        the linear solver's (its kept tangent)."""
+        out = self.problem.checkpoint()
+        out.update(self.problem.linear.checkpoint(self.problem.form))
+        if self.constraint is not None:
+            out.update(self.constraint.checkpoint())
+        return out
+
+    def load_checkpoint(self, arrays) -> None:
+        p = self.problem
+        p.load_checkpoint(arrays)
+        if self.st.mode == "arclength":
+            self.constraint = path_constraint(p, self.solver.arc_constraint)
+            self.constraint.load_checkpoint(arrays)
+        p.linear.load_checkpoint(arrays, p.form, p.field.gfu.vec, p.free)
+
+    # --- the loop ----------------------------------------------------------------------------
+    def run(self) -> RunResult:
+        st = self.st
+        self._t0 = time.perf_counter()
+        phases = {"compress": self._displace, "retract": self._displace, "jump": self._displace,
+                  "follow": self._follow}
+        while st.stage != "done":
+            if len(self.history) >= MAX_STEPS:
+                st.reason = f"step limit {MAX_STEPS} reached"
+                break
+            phases[st.stage]()
+        st.elapsed += time.perf_counter() - self._t0
+        return RunResult(
+            completed=st.reason == "separated", reason=st.reason,
+            pull_off_force=st.peak_f, pull_off_displacement=st.peak_d,
+            max_compression_force=st.f_min, max_compression_displacement=st.d_min,
+            separation_displacement=st.separation, steps=len(self.history),
+            rejected_steps=st.rejected, newton_iterations=st.newton_iterations,
+            factorizations=st.factorizations, wall_time=st.elapsed, history=self.history)
+
+    # --- phases ------------------------------------------------------------------------------
+    def _displace(self) -> None:
+        """One step of compress, retract or jump: the grip moves by ``step`` (a jump: by
+        JUMP_STEP x max_step with its next predictor)."""
+        st, p, cfg = self.st, self.problem, self.loading
+        saved = p.save()
+        d_try = st.d + st.step
+        if st.phase == "compress" and cfg.indentation > 0:
+            d_try = max(d_try, -cfg.indentation)
+        if p.timed:
+            p.begin_time_step(abs(d_try - st.d) / cfg.speed)
+        jumping = bool(st.jump_attempts)
+        predictor = st.jump_attempts[0] if jumping else "tangent"
+        p.set_grip(d_try, predictor=predictor)
+        # a relaxation jump refuses inverted states itself
+        result = relax(p) if jumping and predictor != "free" else self._checked(p.solve())
+        self._count(result)
+        if not result.converged:
+            self._reject(saved)
+            if jumping:
+                st.jump_attempts.pop(0)
+                if not st.jump_attempts:
+                    st.reason = (f"unstable detachment at d = {st.d:.6g} mm: displacement control "
+                                 f"cannot follow it and the relaxation jumps failed ({result.reason})")
+                return
+            st.step *= CUT
+            if abs(st.step) < self.min_step:
+                self._collapsed(result)
+            return
+        state = p.state()
+        f_try = p.force_per_unit()
+        change = state.separation_change
+        if change > STEP_SLACK and abs(st.step) > self.min_step and not jumping:
+            self._reject(saved)
+            st.step *= max(MIN_CUT, STEP_TARGET / change)
+            return
+        if (st.phase == "compress" and cfg.indentation == 0 and f_try < -cfg.preload * (1 + PRELOAD_TOL)
+                and abs(st.step) > self.min_step):
+            self._reject(saved)
+            frac = (-cfg.preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
+            st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
+            return
+        if p.timed:
+            st.viscous_energy += p.end_time_step() * self.per_unit
+        previous_force = st.force
+        # a step accepted at the smallest size although it broke the opening-change bound is a
+        # jump too: the path is discontinuous there
+        rec, state = self._accept(result, d_try, f_try, jumping or change > STEP_SLACK)
+        st.jump_attempts = []
+        self._next_after_displacement(rec, state, previous_force)
+        if not st.reason and rec.phase == st.phase:
+            grown = st.step * self._growth(result, change)
+            st.step = grown if abs(grown) <= self.max_step else math.copysign(self.max_step, grown)
+        self._accepted(rec)
+
+    def _next_after_displacement(self, rec, state, previous_force: float) -> None:
+        """The phase after an accepted displacement step: follow once the retract branch
+        softens, retract once compression reached the preload (or the indentation), done once
+        separated."""
+        st, cfg = self.st, self.loading
+        # softening: damage grows (also under a compressive force: a JKR-like contact peels at
+        # its edge before the force turns tensile), or a tensile force falls
+        if (self.solver.method == "arclength" and st.phase == "retract"
+                and (state.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
+            log.info("softening at d = %.6g mm: path-following from here", st.d)
+            st.mode = "arclength"
+        st.damaged_area = state.damaged_area
+        if st.phase == "compress":
+            if st.force < st.f_min:
+                st.d_min, st.f_min = st.d, st.force
+            reached = (st.d <= -cfg.indentation + 1e-12 if cfg.indentation > 0
+                       else st.force <= -cfg.preload * (1 - PRELOAD_TOL))
+            if reached:
+                st.phase = "retract"
+                st.step = abs(st.step)
+        else:
+            # (a jump lands past the peak even where a snap-back took d behind it)
+            self._end_if_separated(state, past_peak=st.d > st.peak_d or rec.jump)
+
+    def _follow(self) -> None:
+        """One path-following step of size tau."""
+        st, p = self.st, self.problem
+        saved = p.save()
+        if self.constraint is None:
+            self.constraint = path_constraint(p, self.solver.arc_constraint)
+        if st.tau <= 0 or (self.constraint.kind == "riks" and self.constraint.direction is None):
+            # entering (or resuming a file without the constraint's state): the first arc step
+            # is the constraint's change along a FIRST_STEP x max_step tangent step
+            tau0 = self.constraint.initial_tau(self.max_step * FIRST_STEP)
+            if st.tau <= 0:
+                st.tau = tau0
+        if st.tau_min < 0:
+            st.tau_min = st.tau * ARC_COLLAPSE
+        result = self._checked(p.solve_along(self.constraint, st.tau))
+        self._count(result)
+        if not result.converged:
+            self._reject(saved)
+            st.arc_failures += 1
+            st.tau *= CUT if st.arc_failures == 1 else SECOND_CUT  # a second failure: cut harder
+            if st.tau < st.tau_min:
+                if self.solver.on_unstable == "stop":
+                    st.reason = f"path-following steps collapsed at d = {st.d:.6g} mm ({result.reason})"
+                    return
+                log.info("path-following stalled at d = %.6g mm (%s); trying a jump", st.d, result.reason)
+                st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
+                self._start_jump()
+            return
+        state = p.state()
+        d_try = p.grip_displacement
+        change = state.separation_change
+        if change > STEP_SLACK or abs(d_try - st.d) > self.max_step:
+            self._reject(saved)
+            st.tau *= max(MIN_CUT, STEP_TARGET / max(change, abs(d_try - st.d) / self.max_step))
+            return
+        st.arc_failures = 0
+        f_try = p.force_per_unit()
+        st.step = d_try - st.d
+        rec, state = self._accept(result, d_try, f_try, False)
+        self._end_if_separated(state, past_peak=True)
+        st.tau *= self._growth(result, change)
+        self._accepted(rec)
+
+    # --- what the phases share ---------------------------------------------------------------
+    def _checked(self, result):
+        """A converged result whose state has an inverted element counts as failed (the step is
+        then cut)."""
+        if result.converged and not self.problem.admissible():
+            log.info("converged to a state with an inverted element: rejected")
+            return dataclasses.replace(result, converged=False, reason="inverted_element")
+        return result
+
+    def _count(self, result) -> None:
+        self.st.newton_iterations += result.iterations
+        self.st.factorizations += result.factorizations
+
+    def _reject(self, saved) -> None:
+        self.problem.restore(saved)
+        self.st.rejected += 1
+
+    def _start_jump(self) -> None:
+        st = self.st
+        st.step = self.max_step * JUMP_STEP
+        st.jump_attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step)
+
+    def _collapsed(self, result) -> None:
+        """Displacement steps have collapsed below min_step: jump (retract), or stop."""
+        st, p = self.st, self.problem
+        if p.dynamic or self.solver.on_unstable == "stop":
+            kind = "time steps" if p.dynamic else "steps"
+            st.reason = f"{kind} collapsed at d = {st.d:.6g} mm during {st.phase} ({result.reason})"
+        elif st.phase == "retract":
+            log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
+            self._start_jump()
+        else:
+            st.reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
+
+    def _growth(self, result, change: float) -> float:
+        """Factor for the next step after an accepted one: x GROWTH after an easy step (<=
+        EASY_ITERATIONS Newton iterations, or with tangent reuse <= EASY_TANGENTS fresh
+        tangents: its cheap iterations with a kept tangent do not count), else x 1; never more
+        than the opening-change bound allows (``change`` of this step, 1 = at the bound:
+        x STEP_TARGET / change), so that a grown step is not rejected by that bound next."""
+        reuse = self.solver.tangent_reuse
+        easy = result.factorizations <= EASY_TANGENTS if reuse > 0 else result.iterations <= EASY_ITERATIONS
+        grow = GROWTH if easy else 1.0
+        return min(grow, STEP_TARGET / change) if change > 0 else grow
+
+    def _accept(self, result, d_new: float, f_new: float, jump: bool):
+        """Accept the converged state: commit the interface history, record the step, update
+        the peak. Returns (record, interface state of the committed step)."""
+        st, p = self.st, self.problem
+        p.commit()
+        state = p.state()  # the figures of the committed state (damage includes this step)
+        st.external_work += 0.5 * (st.force + f_new) * (d_new - st.d)
+        elastic, interface = p.energies()
+        u = self.per_unit
+        rec = StepRecord(len(self.history), st.phase, d_new, f_new, st.step, result.iterations,
+                         result.factorizations, result.residual,
+                         st.elapsed + time.perf_counter() - self._t0, state.contact_area * u,
+                         state.bonded_area * u, state.damaged_area * u, state.dissipated_energy * u,
+                         elastic * u, interface * u, st.external_work, jump,
+                         p.kinetic_energy() * u, st.viscous_energy, p.lowest_z())
+        self.history.append(rec)
+        st.d, st.force, st.steps = d_new, f_new, len(self.history)
+        if self.callback is not None:
+            self.callback(rec)
+        if st.force > st.peak_f:
+            st.peak_f, st.peak_d = st.force, st.d
+        return rec, state
+
+    def _accepted(self, rec) -> None:
+        if self.on_accept is not None:
+            self.on_accept(rec, self.st)
+
+    def _end_if_separated(self, state, past_peak: bool) -> None:
+        """Separated when the force is back to zero and no bonded point is open (``past_peak``:
+        and d beyond the peak; path-following may meet separation behind it, after a
+        snap-back); given up when d is far beyond any separation."""
+        st = self.st
+        if (past_peak and abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
+                and state.open_bonded_area == 0.0):
+            st.reason, st.separation = "separated", st.d
+        elif st.d > UNSEPARATED[0] * abs(st.d_min) + UNSEPARATED[1] * self.problem.law.separation_opening:
+            st.reason = f"not separated by d = {st.d:.6g} mm"
+
+
+def run_protocol(problem, callback: Callable[[StepRecord], None] | None = None,
+                 min_step: float | None = None) -> RunResult:
+    """Run compression and retraction on ``problem`` from first contact."""
+    return Protocol(problem, callback, min_step).run()
