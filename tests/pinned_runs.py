@@ -125,21 +125,21 @@ def run_case(name: str) -> dict:
 
 
 def stored() -> dict:
+    """The stored figures by case (each with the commit it was stored with)."""
     return json.loads(DATA.read_text()) if DATA.exists() else {}
 
 
 def store(names) -> None:
     import subprocess
 
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=DATA.parent).stdout.strip()
     data = stored()
     for name in names:
-        data[name] = run_case(name)
+        data[name] = {**run_case(name), "stored_with": commit}
         print(f"{name}: pull-off {data[name]['pull_off_force']:.8g} N, {data[name]['steps']} steps, "
               f"{data[name]['newton_iterations']} Newton iterations, "
               f"{data[name]['factorizations']} factorisations", flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=DATA.parent).stdout.strip()
-    data["_stored_with"] = commit
     DATA.parent.mkdir(parents=True, exist_ok=True)
     DATA.write_text(json.dumps(data, indent=0) + "\n")
 
