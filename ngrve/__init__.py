@@ -11,7 +11,7 @@ __all__ = ["open_history", "load_config"]
 def __getattr__(name):
     """Lazy top-level API (importing ngrve does not load NGSolve)."""
     if name == "open_history":
-        from .results import open_history
+        from .io.results import open_history
 
         return open_history
     if name == "load_config":

@@ -219,7 +219,7 @@ def cmd_sweep(args, out=sys.stdout) -> int:
 
 
 def cmd_info(args, out=sys.stdout) -> int:
-    from .results import open_history
+    from .io.results import open_history
 
     rows = [_info_row(open_history(path)) for path in args.files]
     keys = list(rows[0])
@@ -232,7 +232,7 @@ def cmd_info(args, out=sys.stdout) -> int:
 
 
 def cmd_plot(args, out=sys.stdout) -> int:
-    from .results import open_history
+    from .io.results import open_history
     from .viz import plot_histories
 
     if not args.output.endswith((".png", ".pdf", ".svg")):
@@ -243,7 +243,7 @@ def cmd_plot(args, out=sys.stdout) -> int:
 
 
 def cmd_export(args, out=sys.stdout) -> int:
-    from .results import open_history
+    from .io.results import open_history
 
     wanted = ".html" if args.html else ".vtu"
     if not args.output.endswith(wanted):

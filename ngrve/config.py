@@ -172,7 +172,7 @@ are not numbers; a float is accepted where an integer is expected only if it is 
 ``[output]``
     ``file = "ngrve-run.h5"``
         Non-empty path of the HDF5 history; written as ``FILE.part`` while the run goes, renamed
-        to ``FILE`` when it returns (schema in :mod:`ngrve.history`).
+        to ``FILE`` when it returns (schema in :mod:`ngrve.io.history`).
     ``snapshot_every = 10``
         >= 0 (steps); a full state (restartable) every that many steps, besides first contact,
         maximum compression, peak pull-off and the last step; 0 = only those.

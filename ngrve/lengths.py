@@ -7,7 +7,7 @@ With work of adhesion w (N/mm), peak traction sigma (MPa) and initial stiffness 
 - Hillerborg cohesive-zone length (M = 1):             l = E* w / sigma^2         (mm)
 
 with E* the plane-strain modulus of the substrate (MPa). This module is their one home: the
-config (:class:`~ngrve.config.CohesiveConfig`), the laws (:class:`~ngrve.cohesive.BilinearLaw`)
+config (:class:`~ngrve.config.CohesiveConfig`), the laws (:class:`~ngrve.physics.cohesive.BilinearLaw`)
 and the analytic references (:mod:`ngrve.reference`) use it. Pure Python: it imports neither
 Netgen nor NGSolve.
 """

@@ -3,7 +3,7 @@
 ``apparent_pull_off_stress`` (lattice cells) is the pull-off force per pillar over the
 hexagonal cell area per pillar, sqrt(3)/2 pitch^2 (MPa).
 
-Snapshots (:mod:`ngrve.history`) are written at the first accepted step (first contact), at the
+Snapshots (:mod:`ngrve.io.history`) are written at the first accepted step (first contact), at the
 end of compression (maximum compression), at the peak pull-off (once the force has fallen
 below it), every ``output.snapshot_every``-th step and at the last step; each holds what
 :func:`resume` needs to continue the run from that step.
@@ -23,7 +23,7 @@ import numpy as np
 
 from .config import Config
 from .errors import NgrveError
-from .history import HistoryWriter, part_path
+from .io.history import HistoryWriter, part_path
 from .meshing import MeshedModel, build_mesh
 from .physics.adhesion import AdhesionProblem
 from .physics.interface import interface_rule_order
@@ -115,7 +115,7 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     """Continue the run whose unfinished history is ``path.part`` (or ``path`` itself if it
     ends in ``.part``) from its last snapshot; its history rows after that step are dropped and
     computed again."""
-    from .results import HistoryFileError, _decode, open_history
+    from .io.results import HistoryFileError, _decode, open_history
 
     path = os.fspath(path)
     final = path[: -len(".part")] if path.endswith(".part") else path

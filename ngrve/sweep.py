@@ -138,7 +138,7 @@ def run_case(case: Case) -> dict:
 
 
 def _run_case(case: Case) -> dict:
-    from .history import part_path
+    from .io.history import part_path
     from .simulate import resume, simulate
 
     row = _row(case)
@@ -167,14 +167,14 @@ def _row(case: Case) -> dict:
 
 def _of_another_run(case: Case) -> bool:
     """Whether the file of ``case`` (finished or partial) holds a run of another config."""
-    from .results import open_history
+    from .io.results import open_history
 
     return not _same_run(open_history(case.path).config, Config.from_toml(case.config_toml))
 
 
 def _summary(case: Case, status: str) -> dict:
     """``status`` and the summary figures of the finished file of ``case``."""
-    from .results import open_history
+    from .io.results import open_history
 
     h = open_history(case.path)
     return {"status": status, **{k: h.summary.get(k, "") for k in SUMMARY}}

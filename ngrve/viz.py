@@ -132,7 +132,7 @@ def _robust_range(mesh, cf, low: float = 2.0, high: float = 98.0) -> tuple[float
 def write_scene(state, path: str | os.PathLike, field: str = "sigma_zz",
                 deformed: bool = True, title: str | None = None) -> str:
     """A self-contained HTML scene (viewer inlined, opens without internet) of a
-    :class:`~ngrve.results.DeformedState`: ``field`` is ``"sigma_zz"`` (MPa), ``"pressure"``
+    :class:`~ngrve.io.results.DeformedState`: ``field`` is ``"sigma_zz"`` (MPa), ``"pressure"``
     (MPa) or ``"displacement"`` (mm, magnitude), drawn on the deformed mesh if ``deformed``."""
     import json
 

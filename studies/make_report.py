@@ -78,7 +78,7 @@ def targets(out: pathlib.Path = OUT) -> str:
     import os
     import re
 
-    from ngrve.results import open_history
+    from ngrve.io.results import open_history
 
     rows = []
     group = sorted((out / "parametric" / "wedge-6-8-10-gap-czm3").glob("case-*.h5"))
@@ -114,8 +114,20 @@ def targets(out: pathlib.Path = OUT) -> str:
             "| target | asked | measured | met |\n|---|---|---|---|\n" + "\n".join(rows) + "\n")
 
 
+GROUPS = ("verification", "parametric", "benchmarks")  # the folders of the study scripts
+
+
+def study_path(name: str) -> pathlib.Path:
+    """The script of study ``name``: studies/NAME.py or studies/GROUP/NAME.py."""
+    for folder in ("", *GROUPS):
+        path = HERE / folder / f"{name}.py"
+        if path.exists():
+            return path
+    raise FileNotFoundError(f"study {name!r}: no {name}.py under {HERE}")
+
+
 def _load(name):
-    spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(name, study_path(name))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

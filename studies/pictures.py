@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from ngrve.config import load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 from ngrve.viz import find_browser, plot_histories, plot_interface, plot_section, screenshot, write_scene
 

@@ -16,10 +16,10 @@ Cases:
 - ``axisym10``: the nominal axisymmetric cell at 10 el/r;
 - ``triangle_images4``: the triangle cell built from wedge images at 4 el/r;
 - ``probe_czm1``: the smooth probe (R = 1 mm, pressed 0.2 mm, czm1, 1 element in l);
-- ``column_opening`` / ``column_riks``: the snap-back column of tests/test_arclength.py under
+- ``column_opening`` / ``column_riks``: the snap-back column of tests/test_solve_arclength.py under
   both path constraints (bilinear and exponential laws);
 - ``dynamic_axisym10`` / ``viscous_axisym10``: the nominal axisymmetric cell under implicit
-  Newmark steps, and with the Gao-Bower interface viscosity of studies/stability.py;
+  Newmark steps, and with the Gao-Bower interface viscosity of studies/benchmarks/stability.py;
 - ``resumed_axisym8``: the nominal axisymmetric cell at 8 el/r, interrupted after 60 accepted
   steps (snapshots every 5) and resumed from its history file.
 """
@@ -65,7 +65,7 @@ def _config(name: str):
     overrides = CASES[name] + ONE_THREAD
     if name.startswith("viscous"):
         probe = load_config(None, overrides)
-        eta = 0.01 * probe.cohesive.strength / probe.loading.speed  # as studies/stability.py
+        eta = 0.01 * probe.cohesive.strength / probe.loading.speed  # as studies/benchmarks/stability.py
         overrides = overrides + [f"cohesive.viscosity={eta:.6g}"]
     return load_config(None, overrides)
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ngrve.config import load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 from ngrve.viz import find_browser, screenshot, write_scene
 

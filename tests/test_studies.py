@@ -10,7 +10,8 @@ STUDIES = pathlib.Path(__file__).parent.parent / "studies"
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
+    path = next(p for p in (STUDIES / f"{name}.py", *STUDIES.glob(f"*/{name}.py")) if p.exists())
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

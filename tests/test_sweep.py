@@ -12,7 +12,7 @@ import h5py
 import pytest
 
 from ngrve.errors import ConfigError
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.sweep import load_study, sweep
 
 BASE = """

@@ -5,7 +5,7 @@ Total potential (N mm) of the substrate cell, stationary in (u, p):
     Pi(u, p; d) = int_Omega L(F, p) dV + int_Gamma phi(g(X + u); m, b) dA
                   + 1/2 kappa int_Sigma (u . n)^2 dA  [+ rate terms]
 
-with the bulk Lagrangian L of :mod:`ngrve.hyperelastic`, the interface potential phi of
+with the bulk Lagrangian L of :mod:`ngrve.physics.hyperelastic`, the interface potential phi of
 :mod:`ngrve.physics.interface` (reference area dA of the substrate's interface faces), and a
 normal penalty kappa = MIRROR_PENALTY mu / h on mirror faces that are not axis-aligned (Sigma;
 axis-aligned mirrors fix one component exactly). The rate terms of :mod:`ngrve.physics.rates`
@@ -18,7 +18,7 @@ DOFs of the pulling component, N), is tensile positive; divided by the pillars t
 is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
 
 The problem composes its parts and owns none of their concerns: the field and bulk
-(:mod:`ngrve.hyperelastic`), the :class:`~ngrve.physics.interface.Interface` with its history,
+(:mod:`ngrve.physics.hyperelastic`), the :class:`~ngrve.physics.interface.Interface` with its history,
 the rate terms, the energies (:class:`Energies`, from the very integrands that are solved), and
 the linear and nonlinear solvers (:mod:`ngrve.solve`).
 """
@@ -33,13 +33,13 @@ import numpy as np
 
 from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
-from ngrve.cohesive import make_law
+from ngrve.physics.cohesive import make_law
 from ngrve.config import Config
-from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
+from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 from ngrve.meshing import MeshedModel
 from ngrve.solve import newton
 from ngrve.solve.linear import DirectSolver, dof_weights
-from ngrve.surfaces import rigid_surface
+from ngrve.physics.surfaces import rigid_surface
 
 from .interface import Interface
 from .rates import InterfaceDrag, InterfaceViscosity, Newmark

@@ -3,12 +3,12 @@
 At a point X of the substrate's interface faces (reference area dA, names of
 :mod:`geometry.names`), displaced by u (mm):
 
-- the gap g = g(X + u) (mm), the signed distance to the rigid surface of :mod:`ngrve.surfaces`
+- the gap g = g(X + u) (mm), the signed distance to the rigid surface of :mod:`ngrve.physics.surfaces`
   (negative = penetration); its unit normal n = grad g / |grad g| (central differences);
 - the slip since bonding s = (x - x_b) - ((x - x_b) . n_b) n_b, |s|^2 (mm^2), with the position
   x_b and surface normal n_b stored when the point bonded;
 - the effective separation e = sqrt(max(g, 0)^2 + beta |s|^2) (mm) that drives damage;
-- the potential phi(g, s; m, b) (N/mm) of :mod:`ngrve.cohesive`.
+- the potential phi(g, s; m, b) (N/mm) of :mod:`ngrve.physics.cohesive`.
 
 History per interface quadrature point (:class:`InterfaceHistory`, on an
 ``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
@@ -25,7 +25,7 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
-from ngrve.cohesive import dissipated_energy_density, effective_separation, interface_potential
+from ngrve.physics.cohesive import dissipated_energy_density, effective_separation, interface_potential
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +92,7 @@ class InterfaceHistory:
 class Interface:
     """Kinematics, potential and history of the interface of one problem.
 
-    ``surface`` is the rigid surface (:func:`ngrve.surfaces.rigid_surface`), ``law`` the
+    ``surface`` is the rigid surface (:func:`ngrve.physics.surfaces.rigid_surface`), ``law`` the
     cohesive law, ``activation`` one of "contact", "always", "none", ``penalty`` the contact
     stiffness K_c (N/mm^3), ``shear_ratio`` beta, ``region`` the interface boundary, ``order``
     the element order (``rule_order``: the quadrature order of the history, default

@@ -289,9 +289,9 @@ class Protocol:
             if abs(st.step) < self.min_step:
                 self._collapsed(result)
             return
-        state = p.state()
+        figures = p.state()
         f_try = p.force_per_unit()
-        change = state.separation_change
+        change = figures.separation_change
         if change > STEP_SLACK and abs(st.step) > self.min_step and not jumping:
             self._reject(saved)
             st.step *= max(MIN_CUT, STEP_TARGET / change)
@@ -307,15 +307,15 @@ class Protocol:
         previous_force = st.force
         # a step accepted at the smallest size although it broke the opening-change bound is a
         # jump too: the path is discontinuous there
-        rec, state = self._accept(result, d_try, f_try, jumping or change > STEP_SLACK)
+        rec, figures = self._accept(result, d_try, f_try, jumping or change > STEP_SLACK)
         st.jump_attempts = []
-        self._next_after_displacement(rec, state, previous_force)
+        self._next_after_displacement(rec, figures, previous_force)
         if not st.reason and rec.phase == st.phase:
             grown = st.step * self._growth(result, change)
             st.step = grown if abs(grown) <= self.max_step else math.copysign(self.max_step, grown)
         self._accepted(rec)
 
-    def _next_after_displacement(self, rec, state, previous_force: float) -> None:
+    def _next_after_displacement(self, rec, figures, previous_force: float) -> None:
         """The phase after an accepted displacement step: follow once the retract branch
         softens, retract once compression reached the preload (or the indentation), done once
         separated."""
@@ -323,10 +323,10 @@ class Protocol:
         # softening: damage grows (also under a compressive force: a JKR-like contact peels at
         # its edge before the force turns tensile), or a tensile force falls
         if (self.solver.method == "arclength" and st.phase == "retract"
-                and (state.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
+                and (figures.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
             log.info("softening at d = %.6g mm: path-following from here", st.d)
             st.mode = "arclength"
-        st.damaged_area = state.damaged_area
+        st.damaged_area = figures.damaged_area
         if st.phase == "compress":
             if st.force < st.f_min:
                 st.d_min, st.f_min = st.d, st.force
@@ -337,7 +337,7 @@ class Protocol:
                 st.step = abs(st.step)
         else:
             # (a jump lands past the peak even where a snap-back took d behind it)
-            self._end_if_separated(state, past_peak=st.d > st.peak_d or rec.jump)
+            self._end_if_separated(figures, past_peak=st.d > st.peak_d or rec.jump)
 
     def _follow(self) -> None:
         """One path-following step of size tau."""
@@ -367,9 +367,9 @@ class Protocol:
                 st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
                 self._start_jump()
             return
-        state = p.state()
+        figures = p.state()
         d_try = p.grip_displacement
-        change = state.separation_change
+        change = figures.separation_change
         if change > STEP_SLACK or abs(d_try - st.d) > self.max_step:
             self._reject(saved)
             st.tau *= max(MIN_CUT, STEP_TARGET / max(change, abs(d_try - st.d) / self.max_step))
@@ -377,8 +377,8 @@ class Protocol:
         st.arc_failures = 0
         f_try = p.force_per_unit()
         st.step = d_try - st.d
-        rec, state = self._accept(result, d_try, f_try, False)
-        self._end_if_separated(state, past_peak=True)
+        rec, figures = self._accept(result, d_try, f_try, False)
+        self._end_if_separated(figures, past_peak=True)
         st.tau *= self._growth(result, change)
         self._accepted(rec)
 
@@ -429,17 +429,17 @@ class Protocol:
 
     def _accept(self, result, d_new: float, f_new: float, jump: bool):
         """Accept the converged state: commit the interface history, record the step, update
-        the peak. Returns (record, interface state of the committed step)."""
+        the peak. Returns (record, interface figures of the committed step)."""
         st, p = self.st, self.problem
         p.commit()
-        state = p.state()  # the figures of the committed state (damage includes this step)
+        figures = p.state()  # of the committed state (damage includes this step)
         st.external_work += 0.5 * (st.force + f_new) * (d_new - st.d)
         elastic, interface = p.energies()
         u = self.per_unit
         rec = StepRecord(len(self.history), st.phase, d_new, f_new, st.step, result.iterations,
                          result.factorizations, result.residual,
-                         st.elapsed + time.perf_counter() - self._t0, state.contact_area * u,
-                         state.bonded_area * u, state.damaged_area * u, state.dissipated_energy * u,
+                         st.elapsed + time.perf_counter() - self._t0, figures.contact_area * u,
+                         figures.bonded_area * u, figures.damaged_area * u, figures.dissipated_energy * u,
                          elastic * u, interface * u, st.external_work, jump,
                          p.kinetic_energy() * u, st.viscous_energy, p.lowest_z())
         self.history.append(rec)
@@ -448,19 +448,19 @@ class Protocol:
             self.callback(rec)
         if st.force > st.peak_f:
             st.peak_f, st.peak_d = st.force, st.d
-        return rec, state
+        return rec, figures
 
     def _accepted(self, rec) -> None:
         if self.on_accept is not None:
             self.on_accept(rec, self.st)
 
-    def _end_if_separated(self, state, past_peak: bool) -> None:
+    def _end_if_separated(self, figures, past_peak: bool) -> None:
         """Separated when the force is back to zero and no bonded point is open (``past_peak``:
         and d beyond the peak; path-following may meet separation behind it, after a
         snap-back); given up when d is far beyond any separation."""
         st = self.st
         if (past_peak and abs(st.force) <= SEPARATION_TOL * max(st.peak_f, -st.f_min)
-                and state.open_bonded_area == 0.0):
+                and figures.open_bonded_area == 0.0):
             st.reason, st.separation = "separated", st.d
         elif st.d > UNSEPARATED[0] * abs(st.d_min) + UNSEPARATED[1] * self.problem.law.separation_opening:
             st.reason = f"not separated by d = {st.d:.6g} mm"

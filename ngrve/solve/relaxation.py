@@ -25,8 +25,8 @@ from .newton import NewtonResult
 
 log = logging.getLogger(__name__)
 
-# The schedule was tuned in earlier sessions on the snap-back column (tests/test_arclength.py,
-# studies/stability.py) and the nominal cells, where jumps over the last ligament's snap are
+# The schedule was tuned in earlier sessions on the snap-back column (tests/test_solve_arclength.py,
+# studies/benchmarks/stability.py) and the nominal cells, where jumps over the last ligament's snap are
 # made; the budget (80 pseudo steps, 200 iterations) is that of commit 78e0523.
 START_DRAG = 4.0        # x K: the first pseudo step's drag
 FLOOR_DRAG = 0.1        # x the steepest softening slope: the smallest drag

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lengths import BilinearOpenings
+from ngrve.lengths import BilinearOpenings
 
 try:  # NGSolve is always installed with ngrve; the NumPy path serves tests and plotting
     import ngsolve as ng

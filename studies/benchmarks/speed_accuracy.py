@@ -1,6 +1,6 @@
 """Speed against accuracy for the nominal pull-off: which model to pick for a given error.
 
-    python studies/speed_accuracy.py [--fast]
+    python studies/benchmarks/speed_accuracy.py [--fast]
 
 Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
 wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6, 7.071,
@@ -28,10 +28,10 @@ import pathlib
 import time
 
 from ngrve.config import load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3), 20)
 FULL = ([("wedge", 2, n) for n in WEDGE_LEVELS]
         + [("triangle", 2, 4), ("periodic", 2, 4)]

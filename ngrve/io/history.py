@@ -51,8 +51,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import __version__
-from .errors import ConfigError, NgrveError
+from ngrve import __version__
+from ngrve.errors import ConfigError, NgrveError
 
 SCHEMA = "ngrve-history/0.2"
 STR_LENGTH = 16  # bytes of the string columns of history/ (phase)

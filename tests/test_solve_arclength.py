@@ -49,7 +49,7 @@ def arc(request):
     dissipated; its softening branch also turns back: the steepest slope sigma / (e delta_c)
     = 0.010 MPa/mm exceeds the column's 3 mu / L = 0.0015). Riks with the bilinear law stalls
     at the peak, where the path in DOF space turns by more than 90 degrees at the rounded
-    kink, and falls back to a flagged jump (studies/stability.py)."""
+    kink, and falls back to a flagged jump (studies/benchmarks/stability.py)."""
     return _pull("arclength", *request.param), request.param[1]
 
 

@@ -1,6 +1,6 @@
 """Cohesive-law verification on the nominal RVE (paper Sec. 3.1.2, Fig. 5).
 
-    python studies/rve_verification.py [--fast] [--workers N]
+    python studies/verification/rve_verification.py [--fast] [--workers N]
 
 Configuration 5 (s = 0.256 mm gap reading, h = 0.070 mm) with the four presets over a range of
 meshes as wide as the paper's (it went from 2 to 40 elements in its cohesive-zone length, about 4
@@ -22,7 +22,7 @@ import time
 
 from ngrve.sweep import sweep
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 PRESETS = ("czm1", "czm2", "czm3", "czm4")
 MESHES = {"axisym": {False: (4, 6, 8, 10, 14, 20, 28, 40), True: (4, 8)},
           "wedge": {False: (6, 8, 10), True: ()}}

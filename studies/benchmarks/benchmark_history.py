@@ -9,7 +9,7 @@
 Writes ``studies/out/benchmark_history.md``. ``--fast`` uses the axisymmetric cell at
 8 elements along the radius; the default is the nominal wedge cell at 6.
 
-    python studies/benchmark_history.py [--fast] [--kills 10]
+    python studies/benchmarks/benchmark_history.py [--fast] [--kills 10]
 """
 
 from __future__ import annotations
@@ -26,12 +26,12 @@ from pathlib import Path
 
 import h5py
 
-from ngrve import history as history_module
+from ngrve.io import history as history_module
 from ngrve.config import load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
-OUT = Path(__file__).resolve().parent / "out"
+OUT = Path(__file__).resolve().parents[1] / "out"
 
 
 class _Timed:

@@ -19,9 +19,9 @@ import pytest
 
 from ngrve.config import load_config
 from ngrve.errors import NgrveError
-from ngrve.history import SCHEMA, UNITS
+from ngrve.io.history import SCHEMA, UNITS
 from ngrve.solve.protocol import StepRecord
-from ngrve.results import HistoryFileError, open_history
+from ngrve.io.results import HistoryFileError, open_history
 from ngrve.simulate import simulate
 
 # one thread: assembly sums in a fixed order, so a resumed run retraces the uninterrupted one

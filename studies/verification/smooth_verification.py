@@ -1,6 +1,6 @@
 """Smooth sphere-on-flat verification (paper Sec. 3.1.1, Figs. 4 and 6).
 
-    python studies/smooth_verification.py [--fast | --large]
+    python studies/verification/smooth_verification.py [--fast | --large]
 
 A compliant spherical cap (radius R = geometry.probe_radius = 1 mm, an input: the paper does not
 give its probe) is pressed 0.2 mm onto the rigid flat and pulled off, with czm1 and czm2 at 1, 3
@@ -30,7 +30,7 @@ from ngrve import reference
 from ngrve.config import load_config
 from ngrve.simulate import simulate
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 PROBE = {"large": ["geometry.probe_radius=5", "geometry.probe_height=5", "loading.indentation=1.0",
                    "loading.max_step=0.02"],
          "small": ["geometry.probe_radius=1", "geometry.probe_height=1", "loading.indentation=0.2",

@@ -1,4 +1,4 @@
-"""Cohesive laws of ngrve.cohesive against analytic values (SPEC "Cohesive laws").
+"""Cohesive laws of ngrve.physics.cohesive against analytic values (SPEC "Cohesive laws").
 
 - bilinear law (sharp and rounded): work, peak, zero traction past separation, Phi' = T,
   delta0 / deltaf against the SPEC table;
@@ -19,7 +19,7 @@ import ngsolve as ng
 import numpy as np
 import pytest
 
-from ngrve.cohesive import (
+from ngrve.physics.cohesive import (
     CONTACT_ROUNDING,
     BilinearLaw,
     ExponentialLaw,

@@ -1,4 +1,4 @@
-"""Post-processing from a history file alone (schema of :mod:`ngrve.history`).
+"""Post-processing from a history file alone (schema of :mod:`ngrve.io.history`).
 
 ``open_history(path)`` gives the config, the history arrays, the summary, the snapshots and
 ``deformed(step)``: the mesh rebuilt from the file (Netgen's own format, no builder, no
@@ -18,8 +18,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .config import Config
-from .errors import NgrveError
+from ngrve.config import Config
+from ngrve.errors import NgrveError
 from .history import PART, SCHEMA
 
 
@@ -136,8 +136,8 @@ class History:
         """(DeformedState, the snapshot's arrays, the field holding the state)."""
         import ngsolve as ng
 
-        from .hyperelastic import NeoHookean
-        from .physics.adhesion import problem_field
+        from ngrve.physics.hyperelastic import NeoHookean
+        from ngrve.physics.adhesion import problem_field
 
         info = self.find_snapshot(which)
         arrays = self.snapshot(info.step)
@@ -173,9 +173,9 @@ class History:
 
         from geometry.names import interface_region
 
-        from .cohesive import make_law
-        from .physics.interface import Interface, interface_rule_order
-        from .surfaces import rigid_surface
+        from ngrve.physics.cohesive import make_law
+        from ngrve.physics.interface import Interface, interface_rule_order
+        from ngrve.physics.surfaces import rigid_surface
 
         state, arrays, field_ = self._deformed(which)
         cfg = self.config
@@ -273,6 +273,6 @@ def open_history(path: str | os.PathLike) -> History:
 
 
 def _version() -> str:
-    from . import __version__
+    from ngrve import __version__
 
     return __version__

@@ -1,6 +1,6 @@
 """Validation arithmetic of the paper (Sec. 3.2, Fig. 7): RVE and smooth model against experiment.
 
-    python studies/validation.py [--fast] [--experiments FILE.csv]
+    python studies/verification/validation.py [--fast] [--experiments FILE.csv]
 
 The paper compares the peak pull-off of its half-pillar RVE, scaled by
 
@@ -17,7 +17,7 @@ ratios, 25 pillar forces) for users to replace with their own.
 
 The RVE force is the nominal configuration 5 with czm3 on the wedge cell at 10 elements along the
 radius (``--fast``: the axisymmetric cell at 10); the smooth force is read from the histories of
-``studies/smooth_verification.py`` when they exist (its finest mesh), else it is run here at
+``studies/verification/smooth_verification.py`` when they exist (its finest mesh), else it is run here at
 the smooth study's fast settings. Writes studies/out/validation.md and validation_fig7.png.
 """
 
@@ -29,12 +29,12 @@ import pathlib
 import time
 
 from ngrve.config import load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
-HERE = pathlib.Path(__file__).parent
-OUT = HERE / "out"
-EXPERIMENTS = HERE / "data" / "experiments.csv"
+HERE = pathlib.Path(__file__).resolve().parent
+OUT = HERE.parent / "out"
+EXPERIMENTS = HERE.parent / "data" / "experiments.csv"
 # scale factors applied to the half-pillar RVE force, with the paper's errors
 SCALINGS = [("FEA-RVE (half pillar)", 1, None), ("per pillar", 2, None),
             ("126 pillars in the contact area", 252, 4.00),

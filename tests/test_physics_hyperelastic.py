@@ -17,8 +17,8 @@ from netgen.occ import X, Y, Z, Box, OCCGeometry, Pnt, Rectangle
 
 from ngrve.solve import newton
 from ngrve.solve.linear import DirectSolver, dof_weights
-from ngrve import hyperelastic
-from ngrve.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
+from ngrve.physics import hyperelastic
+from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 
 MU = 0.005  # MPa, the substrate (SPEC Table 1)
 STRETCHES = [0.6, 0.8, 0.95, 1.1, 1.5, 2.0]

@@ -1,4 +1,4 @@
-"""Signed distance g of ngrve.surfaces (rigid pillars on a backing, tops in z = 0) against the
+"""Signed distance g of ngrve.physics.surfaces (rigid pillars on a backing, tops in z = 0) against the
 analytic distance, evaluated as NGSolve CoefficientFunctions at points of a tiny mesh.
 
 - sharp rim: over the top, beside the pillar, above the plane outside the footprint, inside the
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from geometry.lattice import plane_cell
-from ngrve.surfaces import FlatSurface, PillarArray, lattice_centres
+from ngrve.physics.surfaces import FlatSurface, PillarArray, lattice_centres
 
 R = 0.07  # mm, pillar radius
 H = 0.07  # mm, pillar height

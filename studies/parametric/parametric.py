@@ -1,6 +1,6 @@
 """The parametric study of the paper (Table 2, Figs. 8-10): pillar spacing x aspect ratio.
 
-    python studies/parametric.py [--fast] [--presets czm3,czm4] [--readings gap,pitch]
+    python studies/parametric/parametric.py [--fast] [--presets czm3,czm4] [--readings gap,pitch]
                                  [--workers N] [--all] [--runs FOLDER]
 
 For each spacing reading (SPEC "Pillar lattice": ``gap``, s edge to edge, pitch s + 2r, the
@@ -35,10 +35,10 @@ import statistics
 import time
 
 from ngrve.config import Config, load_config
-from ngrve.results import open_history
+from ngrve.io.results import open_history
 from ngrve.sweep import load_study, sweep
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 RUNS = OUT / "parametric"  # one folder of run files per reading and preset (--runs)
 SPACINGS = (0.128, 0.256, 0.512)
 HEIGHTS = (0.035, 0.070, 0.140)  # h/2r = 0.25, 0.5, 1

@@ -1,6 +1,6 @@
 """Influence of the substrate thickness, which the paper does not state, on the nominal pull-off.
 
-    python studies/thickness.py [--fast]
+    python studies/verification/thickness.py [--fast]
 
 Configuration 5 with czm3 (gap reading) on the wedge cell at 6 elements along the radius, the
 substrate 0.3, 0.6 (ngrve's default), 1.0 and 2.0 mm thick; ``--fast`` (CI): the axisymmetric
@@ -22,7 +22,7 @@ import time
 from ngrve.config import load_config
 from ngrve.simulate import simulate
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 
 
 def main(argv=None) -> dict:

@@ -1,6 +1,6 @@
 """Where the wall time of one run goes: mesh, set-up (forms), assembly, factorisation, solves.
 
-    python studies/benchmark_run.py [--fast] [--set table.key=value ...] [--repeats N]
+    python studies/benchmarks/benchmark_run.py [--fast] [--set table.key=value ...] [--repeats N]
 
 Runs the nominal configuration (or the one given by --set) once per direct solver
 (sparsecholesky, pardiso, umfpack; pardiso needs the ``fast`` extra) and prints, per solver,
@@ -30,7 +30,7 @@ from ngrve.meshing import build_mesh
 from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 
 
 def measure(config) -> dict:
@@ -58,7 +58,7 @@ def measure(config) -> dict:
 def fresh_run(overrides: list[str]) -> dict:
     """``ngrve run`` in a new process: the wall time of the process (imports, meshing, set-up
     with the compilation of the bulk energy, the run, the history file) and the run's summary."""
-    from ngrve.results import open_history
+    from ngrve.io.results import open_history
 
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "run.h5"

@@ -1,10 +1,10 @@
 """Where each solution method fails: the same pull-offs under six methods.
 
-    python studies/stability.py [--fast]
+    python studies/benchmarks/stability.py [--fast]
 
 Cases:
 
-- ``column``: the snap-back column of tests/test_arclength.py (axisymmetric, a = 1 mm,
+- ``column``: the snap-back column of tests/test_solve_arclength.py (axisymmetric, a = 1 mm,
   L = 10 mm, mu = 0.005 MPa, frictionless cohesive base sigma = 1e-3 MPa, K = 1 N/mm^3,
   w = 1e-4 N/mm): pull-off sigma pi a^2 = 3.1416e-3 N, and past the peak the grip has to move
   back (snap-back), which displacement control cannot follow.
@@ -51,7 +51,7 @@ from ngrve.meshing import build_mesh, column_model
 from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
-OUT = pathlib.Path(__file__).parent / "out"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 
 METHODS = {
     "plain": ["solver.method=displacement", "solver.line_search=none", "solver.on_unstable=stop",
