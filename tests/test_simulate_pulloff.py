@@ -12,6 +12,7 @@ import pytest
 
 from ngrve import reference
 from ngrve.physics.adhesion import AdhesionProblem
+from ngrve.solve.solver import Solver
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
 from ngrve.runtime import task_manager
@@ -83,12 +84,13 @@ def _forces_of_cells(*overrides):
         cfg = load_config(None, [f"geometry.cell={cell}", *overrides])
         with task_manager(cfg.solver.threads):
             problem = AdhesionProblem(cfg, build_mesh(cfg))
+            solver = Solver(problem)
             forces = []
             d = 0.0
             for target in (-0.004, -0.008, -0.004, 0.004, 0.012):
                 for d in np.linspace(d, target, int(round(abs(target - d) / 0.001)) + 1)[1:]:
-                    problem.set_grip(d)
-                    result = problem.solve()
+                    solver.set_grip(d)
+                    result = solver.solve()
                     assert result.converged, (cell, d, result)
                     problem.commit()
                 forces.append(problem.force_per_unit())

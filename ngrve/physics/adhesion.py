@@ -19,8 +19,8 @@ is the force per pillar (lattice), times 1/fraction the force on the whole probe
 
 The problem composes its parts and owns none of their concerns: the field and bulk
 (:mod:`ngrve.physics.hyperelastic`), the :class:`~ngrve.physics.interface.Interface` with its history,
-the rate terms, the energies (:class:`Energies`, from the very integrands that are solved), and
-the linear and nonlinear solvers (:mod:`ngrve.solve`).
+the rate terms and the energies (:class:`Energies`, from the very integrands that are solved).
+It iterates nothing: the solvers (:mod:`ngrve.solve`) act on it.
 """
 
 from __future__ import annotations
@@ -37,8 +37,6 @@ from ngrve.physics.cohesive import make_law
 from ngrve.config import Config
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 from ngrve.meshing import MeshedModel
-from ngrve.solve import newton
-from ngrve.solve.linear import DirectSolver, dof_weights
 from ngrve.physics.surfaces import rigid_surface
 
 from .interface import Interface
@@ -153,18 +151,10 @@ class AdhesionProblem:
         self.viscosity = InterfaceViscosity(self.interface, c.viscosity) if c.viscosity > 0 else None
         self.form, self.energies = self._forms(h)
         self.free = self.field.space.FreeDofs()
-        self.linear = DirectSolver(config.solver.inverse)
-        self.weights = dof_weights(self.field.space, self._scales())
         self.grip_indicator = ng.GridFunction(self.field.space)
         self.grip_indicator.components[self.pull].Set(1, definedon=mesh.Boundaries(GRIP))
         self.grip_displacement = 0.0
         self._residual = self.field.gfu.vec.CreateVector()
-        s = config.solver
-        self.options = newton.NewtonOptions(tol=s.newton_tol, max_iterations=s.max_newton,
-                                            reuse=s.tangent_reuse,
-                                            line_search=s.line_search == "backtracking")
-        self._equilibrium = newton.Equilibrium(self.form, self.field.gfu.vec, self.free,
-                                               self.weights, self.linear)
 
     # --- set-up ----------------------------------------------------------------------------
     def _forms(self, h: float):
@@ -189,7 +179,10 @@ class AdhesionProblem:
                                  * ng.ds(definedon=self.model.mesh.Boundaries(name)))
         return form, Energies(f, self.material, bulk, (weight * phi).Compile(), ds)
 
-    def _scales(self) -> dict[int, float]:
+    def scales(self) -> dict[int, float]:
+        """The force scale (N) of the displacement components and the volume scale (mm^3) of
+        the pressure, by component: the larger of the preload and FORCE_SCALE x sigma x the
+        interface area, and the volume of the cell."""
         c = self.config
         geo = self.model.geometry
         area = math.pi * geo.contact_radius**2 * self.fraction if self.is_probe else geo.area
@@ -232,16 +225,13 @@ class AdhesionProblem:
         """1/2 rho int |v|^2 dV of the cell (N mm); 0 unless dynamic."""
         return self.newmark.kinetic_energy() if self.newmark is not None else 0.0
 
-    # --- load and solve ----------------------------------------------------------------------
-    def set_grip(self, d: float, predictor: str = "tangent") -> None:
-        """Move the grip to d (mm); the rest of the body follows a predictor.
-
-        ``"tangent"``: the tangent predictor (:func:`ngrve.solve.newton.predict`); ``"rigid"``:
-        the whole substrate translates with the grip (the direction of a detaching state, used
-        for jumps where the tangent is near singular); ``"free"``: the stress-free substrate
-        translated rigidly to d (u = d along the pull, p = 0), the state after a complete
-        detachment.
-        """
+    # --- the grip ------------------------------------------------------------------------------
+    def move_grip(self, d: float, predictor: str) -> None:
+        """Move the grip to d (mm) with the whole body: ``"rigid"``, the substrate translates
+        with the grip (the direction of a detaching state, used for jumps where the tangent is
+        near singular); ``"free"``, the stress-free substrate translated rigidly to d (u = d
+        along the pull, p = 0), the state after a complete detachment. (The tangent predictor
+        is the solver's: :meth:`ngrve.solve.solver.Solver.set_grip`.)"""
         gfu = self.field.gfu
         if predictor == "free":
             gfu.vec[:] = 0.0
@@ -249,14 +239,18 @@ class AdhesionProblem:
         elif predictor == "rigid":
             gfu.components[self.pull].vec.data += (d - self.grip_displacement) * self._ones_pull()
         else:
-            target = ng.GridFunction(self.field.space)
-            target.vec.data = gfu.vec
-            target.components[self.pull].Set(d, definedon=self.model.mesh.Boundaries(GRIP))
-            increment = gfu.vec.CreateVector()
-            increment.data = target.vec - gfu.vec
-            if not newton.predict(self.form, gfu.vec, self.free, increment, self.linear):
-                gfu.vec.data += increment
+            raise ValueError(f"predictor: unknown {predictor!r} (allowed: rigid, free)")
         self.grip_displacement = d
+
+    def grip_increment(self, d: float):
+        """The change of the coefficient vector that moves the grip DOFs to d (zero elsewhere)."""
+        gfu = self.field.gfu
+        target = ng.GridFunction(self.field.space)
+        target.vec.data = gfu.vec
+        target.components[self.pull].Set(d, definedon=self.model.mesh.Boundaries(GRIP))
+        increment = gfu.vec.CreateVector()
+        increment.data = target.vec - gfu.vec
+        return increment
 
     def _ones_pull(self):
         ones = self.field.gfu.components[self.pull].vec.CreateVector()
@@ -264,27 +258,6 @@ class AdhesionProblem:
         one.Set(1.0)
         ones.data = one.vec
         return ones
-
-    def solve(self, max_iterations: int | None = None, reuse: float | None = None) -> newton.NewtonResult:
-        """Damped Newton from the current state at fixed grip (``reuse``: tangent reuse factor,
-        default ``solver.tangent_reuse``)."""
-        o = self.options
-        if max_iterations is not None or reuse is not None:
-            o = newton.NewtonOptions(o.tol, max_iterations or o.max_iterations,
-                                     o.reuse if reuse is None else reuse, o.line_search, o.min_alpha)
-        return newton.solve(self._equilibrium, o)
-
-    def solve_along(self, constraint, tau: float) -> newton.NewtonResult:
-        """One path-following step of size ``tau`` (:mod:`ngrve.solve.arclength`) from the
-        current (converged) state, the grip displacement an unknown; on success the grip is at
-        the new d, on failure the start of the step is restored."""
-        constraint.begin()
-        system = newton.Bordered(self.form, self.field.gfu.vec, self.free, self.weights,
-                                 self.linear, self.grip_indicator.vec, constraint, tau,
-                                 self.grip_displacement, self.options.tol)
-        result = newton.solve_bordered(system, self.options)
-        self.grip_displacement = system.d if result.converged else constraint.d_n
-        return result
 
     def admissible(self) -> bool:
         """False if an element is turned inside out (:meth:`Energies.admissible`)."""

@@ -57,14 +57,14 @@ class PathConstraint:
         """c(U) = int_Gamma b g dA at the current solution (mm^3)."""
         return ng.Integrate(self._value_cf * self._ds, self.problem.model.mesh)
 
-    def _along_tangent(self, dd: float) -> tuple[float, np.ndarray]:
-        """(change of c, change of U) along the equilibrium tangent for a grip step dd; the
-        state is left unchanged."""
+    def _along_tangent(self, solver, dd: float) -> tuple[float, np.ndarray]:
+        """(change of c, change of U) along the equilibrium tangent for a grip step dd (the
+        tangent predictor of ``solver``); the state is left unchanged."""
         p = self.problem
         before = self.opening_integral()
         saved = p.save()
         U0 = p.field.gfu.vec.FV().NumPy().copy()
-        p.set_grip(p.grip_displacement + dd)
+        solver.set_grip(p.grip_displacement + dd)
         change = self.opening_integral() - before
         dU = p.field.gfu.vec.FV().NumPy() - U0
         p.restore(saved)
@@ -96,9 +96,9 @@ class OpeningConstraint(PathConstraint):
 
     kind = "opening"
 
-    def initial_tau(self, dd: float) -> float:
+    def initial_tau(self, solver, dd: float) -> float:
         """Arc length of a first step: the change of c along the tangent for a grip step dd."""
-        change, _ = self._along_tangent(dd)
+        change, _ = self._along_tangent(solver, dd)
         return max(abs(change), 1e-12)
 
     def residual_and_gradient(self, tau: float) -> tuple[float, np.ndarray]:
@@ -130,10 +130,10 @@ class RiksConstraint(PathConstraint):
         n = float(np.linalg.norm(t))
         return t / n if n > 0 else None
 
-    def initial_tau(self, dd: float) -> float:
+    def initial_tau(self, solver, dd: float) -> float:
         """Arc length of a first step along the tangent for a grip step dd, and the direction
         t, oriented so that the opening integral grows."""
-        change, dU = self._along_tangent(dd)
+        change, dU = self._along_tangent(solver, dd)
         t = self._unit(dU if change >= 0 else -dU)
         if t is None:
             raise ValueError("riks constraint: the tangent predictor does not move the body")

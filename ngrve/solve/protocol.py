@@ -58,6 +58,7 @@ from typing import Callable
 
 from .arclength import path_constraint
 from .relaxation import relax
+from .solver import Solver
 
 log = logging.getLogger(__name__)
 
@@ -182,7 +183,7 @@ def free_state_reachable(problem, d: float) -> bool:
     elastic, interface = problem.energies()
     state = problem.state()
     current = elastic + interface + state.dissipated_energy
-    problem.set_grip(d, "free")
+    problem.move_grip(d, "free")
     free = problem.interface.traction_free()
     problem.restore(saved)
     return free and problem.law.work * state.bonded_area <= current
@@ -210,9 +211,10 @@ class Protocol:
                  history: list[StepRecord] | None = None,
                  on_accept: Callable[[StepRecord, ProtocolState], None] | None = None):
         self.problem = problem
+        self.solver = Solver(problem)
         self.callback, self.on_accept = callback, on_accept
         cfg = problem.config
-        self.loading, self.solver = cfg.loading, cfg.solver
+        self.loading, self.settings = cfg.loading, cfg.solver
         self.max_step = self.loading.max_step
         self.min_step = min_step or self.max_step * (MIN_TIME_STEP if problem.timed else MIN_STEP)
         self.per_unit = 1.0 / problem.fraction
@@ -227,7 +229,7 @@ class Protocol:
         """The arrays a resume needs besides the state: the problem's, the path constraint's and
         the linear solver's (its kept tangent)."""
         out = self.problem.checkpoint()
-        out.update(self.problem.linear.checkpoint(self.problem.form))
+        out.update(self.solver.checkpoint())
         if self.constraint is not None:
             out.update(self.constraint.checkpoint())
         return out
@@ -236,9 +238,9 @@ class Protocol:
         p = self.problem
         p.load_checkpoint(arrays)
         if self.st.mode == "arclength":
-            self.constraint = path_constraint(p, self.solver.arc_constraint)
+            self.constraint = path_constraint(p, self.settings.arc_constraint)
             self.constraint.load_checkpoint(arrays)
-        p.linear.load_checkpoint(arrays, p.form, p.field.gfu.vec, p.free)
+        self.solver.load_checkpoint(arrays)
 
     # --- the loop ----------------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -273,9 +275,10 @@ class Protocol:
             p.begin_time_step(abs(d_try - st.d) / cfg.speed)
         jumping = bool(st.jump_attempts)
         predictor = st.jump_attempts[0] if jumping else "tangent"
-        p.set_grip(d_try, predictor=predictor)
+        self.solver.set_grip(d_try, predictor=predictor)
         # a relaxation jump refuses inverted states itself
-        result = relax(p) if jumping and predictor != "free" else self._checked(p.solve())
+        result = (relax(p, self.solver) if jumping and predictor != "free"
+                  else self._checked(self.solver.solve()))
         self._count(result)
         if not result.converged:
             self._reject(saved)
@@ -322,7 +325,7 @@ class Protocol:
         st, cfg = self.st, self.loading
         # softening: damage grows (also under a compressive force: a JKR-like contact peels at
         # its edge before the force turns tensile), or a tensile force falls
-        if (self.solver.method == "arclength" and st.phase == "retract"
+        if (self.settings.method == "arclength" and st.phase == "retract"
                 and (figures.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
             log.info("softening at d = %.6g mm: path-following from here", st.d)
             st.mode = "arclength"
@@ -344,23 +347,23 @@ class Protocol:
         st, p = self.st, self.problem
         saved = p.save()
         if self.constraint is None:
-            self.constraint = path_constraint(p, self.solver.arc_constraint)
+            self.constraint = path_constraint(p, self.settings.arc_constraint)
         if st.tau <= 0 or (self.constraint.kind == "riks" and self.constraint.direction is None):
             # entering (or resuming a file without the constraint's state): the first arc step
             # is the constraint's change along a FIRST_STEP x max_step tangent step
-            tau0 = self.constraint.initial_tau(self.max_step * FIRST_STEP)
+            tau0 = self.constraint.initial_tau(self.solver, self.max_step * FIRST_STEP)
             if st.tau <= 0:
                 st.tau = tau0
         if st.tau_min < 0:
             st.tau_min = st.tau * ARC_COLLAPSE
-        result = self._checked(p.solve_along(self.constraint, st.tau))
+        result = self._checked(self.solver.solve_along(self.constraint, st.tau))
         self._count(result)
         if not result.converged:
             self._reject(saved)
             st.arc_failures += 1
             st.tau *= CUT if st.arc_failures == 1 else SECOND_CUT  # a second failure: cut harder
             if st.tau < st.tau_min:
-                if self.solver.on_unstable == "stop":
+                if self.settings.on_unstable == "stop":
                     st.reason = f"path-following steps collapsed at d = {st.d:.6g} mm ({result.reason})"
                     return
                 log.info("path-following stalled at d = %.6g mm (%s); trying a jump", st.d, result.reason)
@@ -407,7 +410,7 @@ class Protocol:
     def _collapsed(self, result) -> None:
         """Displacement steps have collapsed below min_step: jump (retract), or stop."""
         st, p = self.st, self.problem
-        if p.dynamic or self.solver.on_unstable == "stop":
+        if p.dynamic or self.settings.on_unstable == "stop":
             kind = "time steps" if p.dynamic else "steps"
             st.reason = f"{kind} collapsed at d = {st.d:.6g} mm during {st.phase} ({result.reason})"
         elif st.phase == "retract":
@@ -422,7 +425,7 @@ class Protocol:
         tangents: its cheap iterations with a kept tangent do not count), else x 1; never more
         than the opening-change bound allows (``change`` of this step, 1 = at the bound:
         x STEP_TARGET / change), so that a grown step is not rejected by that bound next."""
-        reuse = self.solver.tangent_reuse
+        reuse = self.settings.tangent_reuse
         easy = result.factorizations <= EASY_TANGENTS if reuse > 0 else result.iterations <= EASY_ITERATIONS
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow

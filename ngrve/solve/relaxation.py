@@ -53,10 +53,11 @@ def drag_mask(problem) -> np.ndarray:
     return mask.astype(float)
 
 
-def relax(problem, max_pseudo_steps: int = MAX_PSEUDO_STEPS,
+def relax(problem, solver, max_pseudo_steps: int = MAX_PSEUDO_STEPS,
           max_iterations: int = MAX_ITERATIONS) -> NewtonResult:
     """Relax ``problem`` (an :class:`~ngrve.physics.adhesion.AdhesionProblem`) from its current
-    state to an equilibrium at its current grip displacement (see the module docstring)."""
+    state to an equilibrium at its current grip displacement with ``solver``
+    (:class:`~ngrve.solve.solver.Solver`; see the module docstring)."""
     law = problem.interface.law
     drag = problem.drag
     vec = problem.field.gfu.vec
@@ -78,7 +79,7 @@ def relax(problem, max_pseudo_steps: int = MAX_PSEUDO_STEPS,
         here.data = vec
         vec.data = 2 * here - previous  # extrapolate in pseudo time
         drag.c.Set(c)
-        r = problem.solve(max_iterations=PSEUDO_ITERATIONS, reuse=0.0)  # no retries
+        r = solver.solve(max_iterations=PSEUDO_ITERATIONS, reuse=0.0)  # no retries
         its += r.iterations
         facs += r.factorizations
         if not r.converged:
@@ -95,7 +96,7 @@ def relax(problem, max_pseudo_steps: int = MAX_PSEUDO_STEPS,
         if moved < settle or k % PLAIN_EVERY == 0:
             here.data = vec
             drag.c.Set(0.0)
-            final = problem.solve(max_iterations=PLAIN_ITERATIONS, reuse=0.0)
+            final = solver.solve(max_iterations=PLAIN_ITERATIONS, reuse=0.0)
             its += final.iterations
             facs += final.factorizations
             if final.converged:

@@ -27,7 +27,7 @@ import time
 from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
-from ngrve.solve.protocol import run_protocol
+from ngrve.solve.protocol import Protocol
 from ngrve.runtime import task_manager
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
@@ -40,11 +40,13 @@ def measure(config) -> dict:
         t1 = time.perf_counter()
         problem = AdhesionProblem(config, model)
         t2 = time.perf_counter()
-        result = run_protocol(problem)
+        protocol = Protocol(problem)
+        result = protocol.run()
     t3 = time.perf_counter()
-    timings = problem.linear.timings
+    linear = protocol.solver.linear
+    timings = linear.timings
     return {
-        "inverse": problem.linear.name, "dofs": problem.field.ndof,
+        "inverse": linear.name, "dofs": problem.field.ndof,
         "pull_off_force": result.pull_off_force, "reason": result.reason,
         "steps": result.steps, "newton": result.newton_iterations,
         "factorizations": result.factorizations,

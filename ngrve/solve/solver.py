@@ -1,0 +1,70 @@
+"""The solvers of one adhesion problem: equilibrium at a fixed grip, path-following steps, and
+the grip moved along the tangent of the path.
+
+A :class:`Solver` holds what persists between the steps of a run: the direct solver (its choice
+of factorisation, a tangent kept for reuse, the refactorisation in place), the Newton options of
+``[solver]`` and the merit weights w_i = 1 / scale of DOF i (force scale, N, on displacement
+rows; volume scale, mm^3, on the pressure rows: :meth:`AdhesionProblem.scales`).
+"""
+
+from __future__ import annotations
+
+from .linear import DirectSolver, dof_weights
+from .newton import Bordered, Equilibrium, NewtonOptions, NewtonResult, predict, solve, solve_bordered
+
+
+class Solver:
+    """Newton solves on ``problem`` (an :class:`~ngrve.physics.adhesion.AdhesionProblem`)."""
+
+    def __init__(self, problem):
+        self.problem = problem
+        s = problem.config.solver
+        self.linear = DirectSolver(s.inverse)
+        self.weights = dof_weights(problem.field.space, problem.scales())
+        self.options = NewtonOptions(tol=s.newton_tol, max_iterations=s.max_newton,
+                                     reuse=s.tangent_reuse, line_search=s.line_search == "backtracking")
+        self._equilibrium = Equilibrium(problem.form, problem.field.gfu.vec, problem.free,
+                                        self.weights, self.linear)
+
+    def set_grip(self, d: float, predictor: str = "tangent") -> None:
+        """Move the grip to d (mm); the rest of the body follows a predictor: ``"tangent"``, the
+        tangent predictor (:func:`ngrve.solve.newton.predict`: the first Newton iterate starts
+        on the tangent of the path), else the problem's own (:meth:`AdhesionProblem.move_grip`:
+        ``"rigid"``, ``"free"``)."""
+        p = self.problem
+        if predictor != "tangent":
+            p.move_grip(d, predictor)
+            return
+        increment = p.grip_increment(d)
+        vec = p.field.gfu.vec
+        if not predict(p.form, vec, p.free, increment, self.linear):
+            vec.data += increment
+        p.grip_displacement = d
+
+    def solve(self, max_iterations: int | None = None, reuse: float | None = None) -> NewtonResult:
+        """Damped Newton from the current state at fixed grip (``reuse``: tangent reuse factor,
+        default ``solver.tangent_reuse``)."""
+        o = self.options
+        if max_iterations is not None or reuse is not None:
+            o = NewtonOptions(o.tol, max_iterations or o.max_iterations,
+                              o.reuse if reuse is None else reuse, o.line_search, o.min_alpha)
+        return solve(self._equilibrium, o)
+
+    def solve_along(self, constraint, tau: float) -> NewtonResult:
+        """One path-following step of size ``tau`` (:mod:`ngrve.solve.arclength`) from the
+        current (converged) state, the grip displacement an unknown; on success the grip is at
+        the new d, on failure the start of the step is restored."""
+        p = self.problem
+        constraint.begin()
+        system = Bordered(p.form, p.field.gfu.vec, p.free, self.weights, self.linear,
+                          p.grip_indicator.vec, constraint, tau, p.grip_displacement, self.options.tol)
+        result = solve_bordered(system, self.options)
+        p.grip_displacement = system.d if result.converged else constraint.d_n
+        return result
+
+    def checkpoint(self) -> dict:
+        return self.linear.checkpoint(self.problem.form)
+
+    def load_checkpoint(self, arrays) -> None:
+        p = self.problem
+        self.linear.load_checkpoint(arrays, p.form, p.field.gfu.vec, p.free)
