@@ -1,9 +1,9 @@
 """Cohesive laws as interface potentials phi(delta, s; m, b), with damage and contact activation.
 
-delta (mm) is the normal opening: the signed distance from a substrate interface point to the
-rigid surface (negative = penetration); s (mm) the slip of a bonded point tangential to the
-surface since it bonded. Potentials are per unit reference area (N mm / mm^2 = N/mm); tractions
-in MPa, tensile positive.
+delta (mm) is the gap g of :mod:`ngrve.physics.interface`, the signed distance from a substrate
+interface point to the rigid surface (negative = penetration; the normal opening where
+positive); s (mm) the slip of a bonded point tangential to the surface since it bonded.
+Potentials are per unit reference area (N mm / mm^2 = N/mm); tractions in MPa, tensile positive.
 
 Mixed mode as in Abaqus's damage on the effective separation: with delta+ = max(delta, 0),
 delta- = min(delta, 0) and the shear ratio beta = K_t / K,
