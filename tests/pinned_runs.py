@@ -34,6 +34,10 @@ import tempfile
 DATA = pathlib.Path(__file__).parent / "data" / "pinned_runs.json"
 
 ONE_THREAD = ["solver.threads=1"]
+# the bulk energy as it was when the figures were stored (compiled and interpreted energies
+# differ in round-off, and solver.compile = "auto" compiles once a process has the compiled
+# energy of the layout, so a case's figures would depend on the cases run before it)
+INTERPRETED, COMPILED = ["solver.compile=none"], ["solver.compile=real"]
 COLUMN = ["geometry.model=probe", "material.shear_modulus=0.005", "cohesive.preset=none",
           "cohesive.work=1e-4", "cohesive.strength=1e-3", "cohesive.stiffness=1.0",
           "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02"]
@@ -56,13 +60,14 @@ CASES: dict[str, list[str]] = {
     "resumed_axisym8": ["geometry.cell=axisym", "mesh.elements_per_radius=8",
                         "output.snapshot_every=5"],
 }
+COMPILED_CASES = ("triangle_images4",)  # 5548 DOFs: compiled by "auto" when stored
 RESUME_AFTER = 60  # accepted steps before the interruption of resumed_axisym8
 
 
 def _config(name: str):
     from ngrve.config import load_config
 
-    overrides = CASES[name] + ONE_THREAD
+    overrides = CASES[name] + ONE_THREAD + (COMPILED if name in COMPILED_CASES else INTERPRETED)
     if name.startswith("viscous"):
         probe = load_config(None, overrides)
         eta = 0.01 * probe.cohesive.strength / probe.loading.speed  # as studies/benchmarks/stability.py
