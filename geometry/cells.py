@@ -91,20 +91,40 @@ def _default_max_size(pitch: float, thickness: float, rim_size: float) -> float:
     return max(rim_size, min(pitch / 2, thickness / 3))
 
 
+@dataclass(frozen=True)
+class RimBand:
+    """A band of element size ``size`` (mm) around the rim on the bottom face: from
+    ``inner`` mm inside the rim (on the pillar top, where the crack front runs before the peak)
+    to ``outer`` mm outside it (on the backing, where the substrate wraps the rim under the
+    preload), graded by Netgen to ``rim_size`` elsewhere on the pillar top."""
+
+    inner: float
+    outer: float
+    size: float
+
+
 def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float,
-                 rim_size: float, max_size: float = 0.0, grading: float = 0.3) -> CellGeometry:
+                 rim_size: float, max_size: float = 0.0, grading: float = 0.3,
+                 band: RimBand | None = None) -> CellGeometry:
     """Build the substrate block of symmetry cell ``kind`` (wedge, triangle, periodic, axisym).
 
-    ``pitch`` is centre to centre (mm); ``max_size`` 0 picks min(pitch/2, thickness/3).
+    ``pitch`` is centre to centre (mm); ``max_size`` 0 picks min(pitch/2, thickness/3);
+    ``band``: a finer band around the rim (axisymmetric cell only, so far).
     """
     _check(pillar_radius, pitch, thickness, rim_size)
+    if band is not None:
+        if kind != "axisym":
+            raise ValueError(f"band: a rim band is built on the axisymmetric cell only, got {kind!r}")
+        if min(band.inner, band.outer, band.size) <= 0 or band.size > rim_size:
+            raise ValueError(f"band: inner, outer and size must be > 0 and size <= rim_size "
+                             f"{rim_size:g} mm, got {band}")
     if kind == "periodic" and pitch <= min_periodic_pitch(pillar_radius):
         raise ValueError(f"pitch: the periodic cell needs pitch > 4 r / sqrt(3) = "
                          f"{min_periodic_pitch(pillar_radius):.6g} mm, got {pitch}")
     max_size = max_size or _default_max_size(pitch, thickness, rim_size)
     plane = plane_cell(kind, pitch)
     if kind == "axisym":
-        return _axisym_cell(plane, pillar_radius, thickness, rim_size, max_size, grading)
+        return _axisym_cell(plane, pillar_radius, thickness, rim_size, max_size, grading, band)
     return _prism_cell(plane, pillar_radius, thickness, rim_size, max_size, grading)
 
 
@@ -212,23 +232,33 @@ def _side_of(plane: PlaneCell, x: float, y: float) -> int:
 
 
 def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
-                 grading: float) -> CellGeometry:
+                 grading: float, band: RimBand | None = None) -> CellGeometry:
     """Rectangle (0, R) x (0, t) in the (r, z) half plane, bottom edge split at the rim.
 
     The backing edge carries a collar r < x < r + 4 h of element size h, so that the rim is
-    refined on both sides (Netgen's 2D mesher ignores vertex mesh sizes).
+    refined on both sides (Netgen's 2D mesher ignores vertex mesh sizes). With a ``band``, the
+    bottom edge is split at r - inner and r + outer instead (each end kept inside the edge it
+    cuts, half-way at most), and both parts next to the rim get the band's size.
     """
     R = axisym_cell_radius(plane.pitch)
     if R <= r:
         raise ValueError(f"pitch: the axisymmetric cell radius {R:.6g} mm must exceed the pillar radius {r}")
-    collar = collar_radius("axisym", r, plane.pitch, h)
-    face = (occ.WorkPlane().MoveTo(0, 0).LineTo(r, 0).LineTo(collar, 0).LineTo(R, 0).LineTo(R, t)
-            .LineTo(0, t).Close().Face())
-    names = [INTERFACE_PILLAR, INTERFACE_BACKING, INTERFACE_BACKING, symmetry_name(0), GRIP, AXIS]
+    if band is None:
+        cuts, sizes = [r, collar_radius("axisym", r, plane.pitch, h)], [h, h]
+    else:
+        cuts = [r - min(band.inner, 0.5 * r), r, min(r + band.outer, 0.5 * (r + R))]
+        sizes = [h, band.size, band.size]
+    face = occ.WorkPlane().MoveTo(0, 0)
+    for x in cuts:
+        face = face.LineTo(x, 0)
+    face = face.LineTo(R, 0).LineTo(R, t).LineTo(0, t).Close().Face()
+    on_top = sum(1 for x in cuts if x <= r + _TOL)
+    names = ([INTERFACE_PILLAR] * on_top + [INTERFACE_BACKING] * (len(cuts) + 1 - on_top)
+             + [symmetry_name(0), GRIP, AXIS])
     for edge, name in zip(face.edges, names):
         edge.name = name
-    for edge in face.edges[:2]:
-        edge.maxh = maxh(h, 2)
+    for edge, size in zip(face.edges, sizes):
+        edge.maxh = maxh(size, 2)
     for v in face.vertices:
         if abs(v.p.x - r) < _TOL and abs(v.p.y) < _TOL:
             v.name = RIM

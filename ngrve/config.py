@@ -102,6 +102,17 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         mm, >= 0; probe: radius of the refined contact zone around the probe's apex; 0 =
         automatic (1.25 x the largest of the Hertz contact radius at the indentation or preload
         and the JKR zero-load contact radius, capped at 0.8 x the grip radius).
+    ``rim_band_elements = 0.0``
+        >= 0; 0 = no band. If > 0 (axisymmetric lattice cell only, so far): a band of element
+        size min(rim_fillet, l) / n around the rim (l alone for a sharp rim; l = E* w / sigma^2
+        the cohesive-zone length), from ``rim_band_inner`` x l inside the rim (the pillar top,
+        where the crack front runs before the peak) to ``rim_band_outer`` x l outside it (the
+        backing, where the substrate wraps the rim under the preload), graded by Netgen to the
+        rim size h of ``elements_per_radius`` elsewhere on the pillar top. Must be finer than h.
+    ``rim_band_inner = 3.0``, ``rim_band_outer = 6.0``
+        > 0, in cohesive-zone lengths l (nominal czm3 case, band of l/8 at the 7 um rim:
+        widening the inner part 3 -> 6 l moved the pull-off by 0.02%, the outer part 3 -> 6 l
+        by 0.08%).
     ``build = "netgen"``
         ``"netgen"`` (each cell meshed by Netgen, curved to the element order) |
         ``"wedge_images"`` (lattice wedge, triangle, periodic: the wedge's Netgen mesh and its
@@ -519,6 +530,22 @@ class MeshConfig(_Section):
     max_size: float = field(default=0.0, metadata=_at_least(0, "mm"))
     contact_radius: float = field(default=0.0, metadata=_at_least(0, "mm"))
     build: MeshBuild = "netgen"
+    rim_band_elements: float = field(default=0.0, metadata=_at_least(0))
+    rim_band_inner: float = field(default=3.0, metadata=_above(0))
+    rim_band_outer: float = field(default=6.0, metadata=_above(0))
+
+    def rim_band(self, geometry: GeometryConfig, material: MaterialConfig,
+                 cohesive: CohesiveConfig) -> tuple[float, float, float] | None:
+        """(inner, outer, size) of the rim band in mm, or None without one
+        (``rim_band_elements`` = 0): size = min(rim_fillet, l) / rim_band_elements (l alone for
+        a sharp rim), from rim_band_inner x l inside the rim to rim_band_outer x l outside,
+        with the cohesive-zone length l = E* w / sigma^2."""
+        if self.rim_band_elements <= 0:
+            return None
+        length = cohesive.cohesive_zone_length(material.E_star)
+        scale = min(geometry.rim_fillet, length) if geometry.rim_fillet > 0 else length
+        return (self.rim_band_inner * length, self.rim_band_outer * length,
+                scale / self.rim_band_elements)
 
     def rim_size(
         self, geometry: GeometryConfig, material: MaterialConfig, cohesive: CohesiveConfig
@@ -622,6 +649,16 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
 
     def __post_init__(self) -> None:
+        if self.mesh.rim_band_elements > 0 and (self.geometry.model != "lattice"
+                                                or self.geometry.cell != "axisym"):
+            raise ConfigError("mesh.rim_band_elements", "> 0 is built on the axisymmetric lattice "
+                              "cell only so far (geometry.model = \"lattice\", geometry.cell = "
+                              f"\"axisym\"), got {self.geometry.model} / {self.geometry.cell}")
+        band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
+        if band is not None and band[2] > self.mesh.rim_size(self.geometry, self.material, self.cohesive):
+            raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[2]:.4g} mm, "
+                              "coarser than the rim size; raise it above "
+                              f"{self.mesh.rim_band_elements * band[2] / self.mesh.rim_size(self.geometry, self.material, self.cohesive):.3g}")
         if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
             raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
                               "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")

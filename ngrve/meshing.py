@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry.cells import CellGeometry, lattice_cell
+from geometry.cells import CellGeometry, RimBand, lattice_cell
 from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell
 from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
@@ -62,8 +62,10 @@ def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
     g, m = config.geometry, config.mesh
     h = m.rim_size(g, config.material, config.cohesive)
     if g.model == "lattice":
+        band = m.rim_band(g, config.material, config.cohesive)
         return lattice_cell(g.cell, g.pillar_radius, g.pitch, g.substrate_thickness, h,
-                            max_size=m.max_size, grading=m.grading)
+                            max_size=m.max_size, grading=m.grading,
+                            band=RimBand(*band) if band else None)
     if g.surface != "flat":
         raise ConfigError("geometry.surface", "'pillars' is not available for the probe model yet "
                           "(allowed now: flat)")
@@ -108,6 +110,9 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
         mesh.Curve(curve_order or config.mesh.order)
     seconds = time.perf_counter() - start
     h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
+    band = config.mesh.rim_band(config.geometry, config.material, config.cohesive)
+    if band is not None:
+        h = band[2]  # the element size at the rim is the band's
     if isinstance(geometry, ProbeGeometry):
         stats = mesh_statistics(mesh, geometry.contact_radius, *PROBE_INTERFACE)
     else:

@@ -7,7 +7,7 @@ import ngsolve as ng
 import numpy as np
 import pytest
 
-from geometry.cells import lattice_cell, pillar_array
+from geometry.cells import RimBand, lattice_cell, pillar_array
 from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, lattice_pitch,
                               lattice_vectors, min_periodic_pitch, plane_cell)
 from geometry import names as contract
@@ -209,3 +209,36 @@ def test_probe_cap(symmetry):
 def test_probe_rejects_contact_zone_beyond_grip():
     with pytest.raises(ValueError, match="contact_radius"):
         probe("axisym", 5.0, 0.1, 2.0, 0.01)
+
+
+def test_axisym_rim_band_sizes():
+    """A rim band of size h/8 from r - 0.02 to r + 0.04 mm: the bottom edge's segments next to
+    the rim are h/8 long (within 10%), those on the pillar top away from the band about h, and
+    the names follow the contract (the rim vertex between a pillar and a backing segment)."""
+    r, h = 0.07, 0.007
+    band = RimBand(inner=0.02, outer=0.04, size=h / 8)
+    geo = lattice_cell("axisym", r, 0.396, 0.6, h, band=band)
+    mesh = ng.Mesh(geo.generate_mesh())
+    lengths = {"band": [], "top": []}
+    for el in mesh.Elements(ng.BND):
+        if el.mat not in contract.LATTICE_INTERFACE:
+            continue
+        x = sorted(mesh[v].point[0] for v in el.vertices)
+        where = "band" if r - band.inner + 1e-9 < x[0] and x[1] < r + band.outer - 1e-9 else (
+            "top" if x[1] < r - band.inner - h else None)
+        if where:
+            lengths[where].append(x[1] - x[0])
+        assert (el.mat == contract.INTERFACE_PILLAR) == (x[1] <= r + 1e-9)
+    assert np.mean(lengths["band"]) == pytest.approx(band.size, rel=0.1)
+    assert np.max(lengths["band"]) < 1.3 * band.size
+    assert np.mean(lengths["top"]) == pytest.approx(h, rel=0.15)
+    assert len(lengths["band"]) >= (band.inner + band.outer) / band.size * 0.9
+
+
+@pytest.mark.parametrize("kwargs", [dict(inner=0.0, outer=0.01, size=0.001),
+                                    dict(inner=0.01, outer=0.01, size=0.01)])
+def test_rim_band_rejects_bad_input(kwargs):
+    with pytest.raises(ValueError, match="band"):
+        lattice_cell("axisym", 0.07, 0.396, 0.6, 0.007, band=RimBand(**kwargs))
+    with pytest.raises(ValueError, match="axisymmetric"):
+        lattice_cell("wedge", 0.07, 0.396, 0.6, 0.007, band=RimBand(0.01, 0.01, 0.001))

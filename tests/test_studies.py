@@ -255,6 +255,21 @@ def test_thickness_fast():
     assert all(abs(r["change"]) < 0.03 for r in rows)
 
 
+def test_rim_band_fast():
+    """Axisymmetric nominal cell with the rim band at n = 1 and 2 (7 um fillet, about 35 s): both
+    separate, the finer band has the finer rim element, and its pull-off is nearer the finest
+    band run stored in studies/data/references.json (n = 8 there) and within 1% of it
+    (measured: 1.3% and 0.5% above)."""
+    study = _load("rim_band")
+    ref = study.reference("axisym_nominal_rim_band")["pull_off_force"]
+    rows = study.main(["--fast"])["rows"]
+    assert all(r["finished"] for r in rows)
+    coarse, fine = rows
+    assert fine["band_size"] == pytest.approx(coarse["band_size"] / 2)
+    assert abs(fine["pull_off_force"] - ref) < abs(coarse["pull_off_force"] - ref)
+    assert abs(fine["pull_off_force"] / ref - 1) < 0.01
+
+
 def test_make_report_collects(tmp_path):
     """The report assembles every study's section from studies/out/ (as the fast tests above
     left it) with the paper's statements, copies the figures it shows, and refuses an unknown

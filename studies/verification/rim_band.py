@@ -1,0 +1,107 @@
+"""Pull-off of the nominal axisymmetric cell with a graded band of fine elements at the rim.
+
+    python studies/verification/rim_band.py [--fast] [--fillets 0.007,0.0035,0] [--levels 1,2,4,8]
+
+Configuration 5 with czm3 (gap reading), axisymmetric cell, one thread. The rim band
+(``mesh.rim_band_elements`` = n) puts elements of min(rim_fillet, l) / n (l = E* w / sigma^2 =
+0.0089 mm; l alone for the sharp rim) from 3 l inside the rim to 6 l outside it, graded to
+h = r / 10 elsewhere on the pillar top: the refinement where the crack front runs before the
+peak and where the substrate wraps the rim, not everywhere. The levels grow by 2, so that
+successive differences give an observed order p = log2(d1 / d2) and, where they are
+monotone with p >= 1, a Richardson estimate F_h - d / (2^p - 1) with the last difference as
+its error bar. ``--fast`` (CI): the default 7 um fillet at n = 1 and 2, checked against the
+finest band run stored in studies/data/references.json.
+
+Writes studies/out/rim_band.md and rim_band.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import time
+
+from ngrve.config import load_config
+from ngrve.simulate import simulate
+
+OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
+REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "data" / "references.json"
+
+
+def reference(name: str) -> dict:
+    """A stored reference value (with how it was obtained) from studies/data/references.json."""
+    return json.loads(REFERENCES.read_text())[name]
+
+
+def run(fillet: float, n: float, folder: pathlib.Path) -> dict:
+    config = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
+                                f"mesh.rim_band_elements={n}", "solver.threads=1",
+                                "output.snapshot_every=0"])
+    t0 = time.perf_counter()
+    sim = simulate(config, str(folder / f"fillet{1e3 * fillet:g}um-n{n:g}.h5"))
+    r = sim.result
+    return {"fillet": fillet, "n": n, "band_size": config.mesh.rim_band(
+                config.geometry, config.material, config.cohesive)[2],
+            "pull_off_force": r.pull_off_force, "finished": r.completed, "reason": r.reason,
+            "dofs": sim.dofs, "steps": r.steps, "newton": r.newton_iterations,
+            "wall": time.perf_counter() - t0}
+
+
+def extrapolate(forces: list[float]) -> dict:
+    """Observed order and Richardson estimate from the last three of a ratio-2 family."""
+    if len(forces) < 3:
+        return {"order": math.nan, "estimate": math.nan, "error": math.nan, "monotone": None}
+    d1, d2 = forces[-2] - forces[-3], forces[-1] - forces[-2]
+    monotone = d1 * d2 > 0 and abs(d2) < abs(d1)
+    order = math.log2(d1 / d2) if monotone else math.nan
+    if monotone and order >= 1:
+        return {"order": order, "estimate": forces[-1] + d2 / (2**order - 1), "error": abs(d2),
+                "monotone": True}
+    return {"order": order, "estimate": math.nan, "error": abs(d2), "monotone": monotone}
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fast", action="store_true", help="7 um fillet, n = 1 and 2 (CI)")
+    parser.add_argument("--fillets", default="0.007,0.0035,0", help="rim fillet radii, mm")
+    parser.add_argument("--levels", default="1,2,4,8", help="rim band elements n, ratio 2")
+    args = parser.parse_args(argv)
+    fillets = [0.007] if args.fast else [float(x) for x in args.fillets.split(",")]
+    levels = [1.0, 2.0] if args.fast else [float(x) for x in args.levels.split(",")]
+    folder = OUT / ("rim_band-fast" if args.fast else "rim_band")
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = [run(f, n, folder) for f in fillets for n in levels]
+    lines = ["| rim fillet (um) | n | band element (um) | DOFs | pull-off (mN) | change | ended | wall s |",
+             "|---|---|---|---|---|---|---|---|"]
+    families = {}
+    for f in fillets:
+        family = [r for r in rows if r["fillet"] == f]
+        forces = [r["pull_off_force"] for r in family if r["finished"]]
+        families[f] = extrapolate(forces) if len(forces) == len(family) else extrapolate([])
+        previous = None
+        for r in family:
+            change = "" if previous is None else f"{1e3 * (r['pull_off_force'] - previous):+.5f}"
+            previous = r["pull_off_force"]
+            lines.append(f"| {1e3 * f:g} | {r['n']:g} | {1e3 * r['band_size']:.3f} | {r['dofs']} | "
+                         f"{1e3 * r['pull_off_force']:.5f} | {change} | {r['reason']} | {r['wall']:.1f} |")
+    summary = ["| rim fillet (um) | observed order | Richardson estimate (mN) | error bar (mN) |",
+               "|---|---|---|---|"]
+    for f, e in families.items():
+        why = {None: "needs three finished levels", True: "order < 1", False: "not monotone"}
+        est = (f"{1e3 * e['estimate']:.5f}" if math.isfinite(e["estimate"])
+               else f"none ({why[e['monotone']]})")
+        summary.append(f"| {1e3 * f:g} | {e['order']:.2f} | {est} | {1e3 * e['error']:.5f} |")
+    text = "\n".join(lines) + "\n\n" + "\n".join(summary)
+    print(text)
+    (OUT / ("rim_band-fast.md" if args.fast else "rim_band.md")).write_text(
+        "# Rim band convergence\n\nAxisymmetric nominal cell, czm3, band of min(fillet, l) / n from "
+        f"3 l inside to 6 l outside the rim.\n\n{text}\n")
+    (folder / "rim_band.json").write_text(json.dumps({"rows": rows, "families": {
+        str(k): v for k, v in families.items()}}, indent=1))
+    return {"rows": rows, "families": families}
+
+
+if __name__ == "__main__":
+    main()
