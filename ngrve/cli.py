@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run = sub.add_parser("run", help="run one compress-retract simulation")
     _add_config_args(p_run)
     p_run.add_argument("-o", "--output", metavar="OUT.h5", help="history file (overrides output.file)")
+    p_run.add_argument("--profile", action="store_true",
+                       help="print where the time went: seconds by phase and kind of work "
+                            "(also stored in the history file, group profile/)")
     p_run.add_argument("--resume", metavar="OUT.h5", help="continue the unfinished run of OUT.h5 "
                        "(its OUT.h5.part file) from its last snapshot; takes no config")
 
@@ -165,7 +168,26 @@ def cmd_run(args, out=sys.stdout) -> int:
         ("history", sim.output or "(none)"),
     ]
     _print_rows(rows, out)
+    if args.profile:
+        print(profile_table(r.profile, sim.setup_seconds), file=out)
     return 0 if r.completed else 1
+
+
+def profile_table(profile: dict, setup: float) -> str:
+    """The time split of a run (:meth:`ngrve.solve.protocol.Protocol.profile`) as a text table,
+    seconds by phase and kind, with the share of the run's protocol time."""
+    kinds = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other", "total")
+    total = sum(row["total"] for row in profile.values()) or 1.0
+    lines = [f"{'phase':<10}" + "".join(f"{k:>11}" for k in kinds) + f"{'tries':>7}{'accepted':>9}"]
+    rows = list(profile.items()) + [("all", {k: sum(r[k] for r in profile.values())
+                                              for k in kinds + ("tries", "accepted")})]
+    for stage, row in rows:
+        lines.append(f"{stage:<10}" + "".join(f"{row[k]:>11.2f}" for k in kinds)
+                     + f"{row['tries']:>7d}{row['accepted']:>9d}")
+    share = {k: sum(r[k] for r in profile.values()) / total for k in kinds[:-1]}
+    lines.append(f"{'share':<10}" + "".join(f"{100 * share[k]:>10.1f}%" for k in kinds[:-1])
+                 + f"  (set-up {setup:.2f} s: mesh, forms, compilation)")
+    return "time split (s)\n" + "\n".join(lines)
 
 
 def _info_row(h) -> dict[str, str]:

@@ -190,6 +190,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
         sim = Simulation(config, model, problem, result, problem.field.ndof, setup,
                          time.perf_counter() - start, path)
         if writer:
+            writer.profile(result.profile)
             writer.finish(sim.summary())
         return sim
     finally:

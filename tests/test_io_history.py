@@ -368,3 +368,27 @@ def test_periodic_snapshot_opens(tmp_path):
     assert checked >= 30
     J = ng.Integrate(state.J, mesh) / ng.Integrate(1, mesh)
     assert J == pytest.approx(1.0, abs=1e-6)
+
+
+def test_profile_accounts_for_the_run(run):
+    """The time split (profile/ in the file, RunResult.profile): every try of a phase is an
+    accepted or a rejected step, the kinds of work add up to each phase's total, and the phases
+    to the protocol's wall time."""
+    path, sim = run
+    h = open_history(path)
+    profile = h.profile
+    assert profile == sim.result.profile
+    assert {"compress", "retract", "follow"} <= set(profile)
+    assert sum(r["accepted"] for r in profile.values()) == sim.result.steps
+    assert sum(r["tries"] for r in profile.values()) == sim.result.steps + sim.result.rejected_steps
+    kinds = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other")
+    for row in profile.values():
+        assert sum(row[k] for k in kinds) == pytest.approx(row["total"], rel=1e-9, abs=1e-12)
+        assert all(row[k] >= 0 for k in kinds[:-1])
+    assert sum(r["total"] for r in profile.values()) == pytest.approx(sim.result.wall_time, rel=0.02)
+    assert profile["follow"]["constraint"] > 0 and profile["compress"]["constraint"] == 0
+    from ngrve.cli import profile_table
+
+    table = profile_table(profile, sim.setup_seconds).splitlines()
+    assert table[0] == "time split (s)" and table[-2].startswith("all") and table[-1].startswith("share")
+    assert len(table) == len(profile) + 4

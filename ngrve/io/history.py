@@ -16,6 +16,10 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   mm, ``apparent_pull_off_stress`` MPa for lattice cells, ``max_compression_force`` N,
   ``separation_displacement`` mm, counts and wall times) and the ``reason`` the run ended.
   Written when the run returns (also when it stops without separating).
+- ``profile/PHASE/KIND``: where the wall time went (s), by phase (compress, retract, follow,
+  jump) and kind of work (assemble, factor, solve, residual, constraint, interface, other,
+  total), with the
+  ``tries`` and ``accepted`` steps of each phase. Written when the run returns.
 - ``mesh/``: the Netgen mesh as written by ``Mesh.Save`` (``netgen_vol_gz``, bytes; enough to
   rebuild it without the builder) and, for other readers, ``vertices`` (mm), the volume
   ``elements`` and the ``boundary_elements`` with ``boundary_names``.
@@ -144,6 +148,7 @@ class HistoryWriter:
         self.part = part_path(self.path)
         self.fields = [fl.name for fl in dataclasses.fields(record_type)]
         self._record_type = record_type
+        self._columns = None  # (name, dataset) of the history columns, looked up once
         self.file = None
         try:
             if resume:
@@ -218,10 +223,11 @@ class HistoryWriter:
 
     def append(self, record) -> None:
         def write():
-            group = self.file["history"]
-            for name in self.fields:
-                ds = group[name]
-                n = ds.shape[0]
+            if self._columns is None:  # looking a dataset up by name costs as much as writing it
+                group = self.file["history"]
+                self._columns = [(name, group[name]) for name in self.fields]
+            n = self._columns[0][1].shape[0]
+            for name, ds in self._columns:
                 ds.resize((n + 1,))
                 value = getattr(record, name)
                 ds[n] = int(value) if isinstance(value, bool) else value
@@ -268,6 +274,7 @@ class HistoryWriter:
         """Keep the first ``rows`` history rows and the snapshots of those steps (resume)."""
         def write():
             group = self.file["history"]
+            self._columns = None
             for name in self.fields:
                 if name not in group:  # a column added since the file was written
                     self._column(group, name, rows).dims[0].attach_scale(group["step"])
@@ -280,6 +287,21 @@ class HistoryWriter:
                 del self.file["summary"]
             self.file.flush()
         self._guard("the resumed history", write)
+
+    def profile(self, profile: dict) -> None:
+        """Write the run's time split (:meth:`ngrve.solve.protocol.Protocol.profile`) as
+        ``profile/PHASE/KIND`` datasets (s; ``tries`` and ``accepted`` counts)."""
+        def write():
+            if "profile" in self.file:
+                del self.file["profile"]
+            group = self.file.create_group("profile")
+            for stage, row in profile.items():
+                sub = group.create_group(stage)
+                for kind, value in row.items():
+                    ds = sub.create_dataset(kind, data=value)
+                    ds.attrs["units"] = "1" if isinstance(value, int) else "s"
+            self.file.flush()
+        self._guard("the profile", write)
 
     def finish(self, summary: dict) -> str:
         """Write the summary, mark the file complete and rename it to its final name."""

@@ -64,6 +64,7 @@ class History:
     history: dict[str, np.ndarray]
     summary: dict
     snapshots: list[SnapshotInfo] = field(default_factory=list)
+    profile: dict = field(default_factory=dict)  # phase -> kind -> s (or count); see io.history
 
     @property
     def pull_off_force(self) -> float:
@@ -261,6 +262,7 @@ def open_history(path: str | os.PathLike) -> History:
             history["phase"] = np.array([p.decode() if isinstance(p, bytes) else p
                                          for p in history["phase"]])
         summary = {k: _decode(v) for k, v in f.get("summary", {}).items()}
+        profile = {stage: {k: _decode(v) for k, v in g.items()} for stage, g in f.get("profile", {}).items()}
         snapshots = []
         for name, g in f.get("snapshots", {}).items():
             if g.attrs.get("written", 0):
@@ -269,7 +271,7 @@ def open_history(path: str | os.PathLike) -> History:
                                               _decode(g.attrs.get("state", "{}"))))
     snapshots.sort(key=lambda s: s.step)
     return History(path, schema, bool(attrs.get("complete", 0)), attrs, config, history, summary,
-                   snapshots)
+                   snapshots, profile)
 
 
 def _version() -> str:

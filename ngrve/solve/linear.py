@@ -57,7 +57,9 @@ class DirectSolver:
         # per solver: (matrix, free-DOF mask, factorisation) to refactorise in place
         self._factorizations: dict[str, tuple] = {}
         # wall time (s) spent per kind of work, for benchmarks
-        self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0}
+        # (constraint: path constraints' values and gradients in bordered solves)
+        self.timings = {"assemble": 0.0, "residual": 0.0, "factor": 0.0, "solve": 0.0,
+                        "constraint": 0.0}
 
     @property
     def name(self) -> str:

@@ -155,7 +155,9 @@ class Bordered(System):
         self.c, self.g = 0.0, None  # constraint residual and gradient, set by merit()
 
     def merit(self) -> float:
+        t0 = time.perf_counter()
         self.c, self.g = self.constraint.residual_and_gradient(self.tau)
+        self.linear.timings["constraint"] += time.perf_counter() - t0
         m = self.residual_merit()
         return max(m, self.tol * abs(self.c) / (CONSTRAINT_TOL * abs(self.tau)))
 
@@ -302,8 +304,12 @@ def predict(form, vec, freedofs, increment, linear: DirectSolver) -> bool:
     """
     res = vec.CreateVector()
     du = vec.CreateVector()
+    t0 = time.perf_counter()
     form.AssembleLinearization(vec)
+    t1 = time.perf_counter()
     form.Apply(vec, res)
+    linear.timings["assemble"] += t1 - t0
+    linear.timings["residual"] += time.perf_counter() - t1
     res.data += form.mat * increment
     if not linear.solve(form.mat, freedofs, res, du):
         return False

@@ -49,6 +49,7 @@ any accepted step and resumed from it (:mod:`ngrve.simulate`) continues as the u
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import math
@@ -82,6 +83,9 @@ MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until 
 # viscosity carries the body through an unstable detachment
 UNSEPARATED = (2.0, 50.0)  # not separated by d = 2 |d_min| + 50 x the separation opening
 MAX_STEPS = 4000
+PROFILE_COUNTS = ("tries", "accepted")
+PROFILE_KINDS = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other",
+                 "total") + PROFILE_COUNTS
 
 
 @dataclass(frozen=True)
@@ -137,6 +141,8 @@ class ProtocolState:
     jump_attempts: list = field(default_factory=list)  # predictors still to try in a jump
     reason: str = ""               # why the run ended ("" while it goes on)
     separation: float = math.nan   # mm, grip displacement at separation
+    # wall time (s) by phase and kind of work, and tries and accepted steps by phase
+    profile: dict = field(default_factory=dict)
 
     @property
     def stage(self) -> str:
@@ -163,10 +169,12 @@ class RunResult:
     factorizations: int
     wall_time: float
     history: list[StepRecord] = field(repr=False)
+    profile: dict = field(default_factory=dict, repr=False)  # see Protocol.profile
 
     def summary(self) -> dict:
         d = asdict(self)
         d.pop("history")
+        d.pop("profile")
         return d
 
 
@@ -223,6 +231,7 @@ class Protocol:
         self.st.steps = len(self.history)
         self.constraint = None  # the path constraint, made on entering "follow"
         self._t0 = 0.0  # wall clock at the start of run()
+        self._interface = 0.0  # s spent on interface history and figures (see _clock)
 
     # --- checkpoints -------------------------------------------------------------------------
     def checkpoint(self) -> dict:
@@ -252,7 +261,11 @@ class Protocol:
             if len(self.history) >= MAX_STEPS:
                 st.reason = f"step limit {MAX_STEPS} reached"
                 break
-            phases[st.stage]()
+            stage, steps = st.stage, len(self.history)
+            before, t0, i0 = dict(self.solver.linear.timings), time.perf_counter(), self._interface
+            phases[stage]()
+            self._charge(stage, before, time.perf_counter() - t0, self._interface - i0,
+                         len(self.history) - steps)
         st.elapsed += time.perf_counter() - self._t0
         return RunResult(
             completed=st.reason == "separated", reason=st.reason,
@@ -260,7 +273,45 @@ class Protocol:
             max_compression_force=st.f_min, max_compression_displacement=st.d_min,
             separation_displacement=st.separation, steps=len(self.history),
             rejected_steps=st.rejected, newton_iterations=st.newton_iterations,
-            factorizations=st.factorizations, wall_time=st.elapsed, history=self.history)
+            factorizations=st.factorizations, wall_time=st.elapsed, history=self.history,
+            profile=self.profile())
+
+    # --- where the time goes -----------------------------------------------------------------
+    def _charge(self, stage: str, before: dict, seconds: float, interface: float, accepted: int) -> None:
+        """Add one try of ``stage`` to the profile: the direct solver's time by kind, the
+        interface history and figures, the rest ("other": predictors' vector work, constraint
+        integrals, Python), and the counts."""
+        row = self.st.profile.setdefault(stage, {k: 0 if k in PROFILE_COUNTS else 0.0
+                                                 for k in PROFILE_KINDS})
+        timings = self.solver.linear.timings
+        spent = {k: timings[k] - before.get(k, 0.0) for k in timings}
+        for kind, value in spent.items():
+            row[kind] += value
+        row["interface"] += interface
+        row["other"] += seconds - sum(spent.values()) - interface
+        row["total"] += seconds
+        row["tries"] += 1
+        row["accepted"] += accepted
+
+    def profile(self) -> dict:
+        """Wall time (s) by phase (compress, retract, follow, jump) and kind: ``assemble``
+        (tangents), ``factor``, ``solve`` (back-substitutions), ``residual`` (residual
+        evaluations of Newton and its line search), ``constraint`` (the path constraint's value
+        and gradient in each merit of a bordered solve), ``interface`` (committing the interface
+        history, its figures, the energies of each record), ``other`` (the rest: predictor
+        and constraint vector work, Python), ``total``; with ``tries`` (steps attempted) and
+        ``accepted``. Kept in the checkpointed state, so a resumed run's profile covers the
+        whole run (the tries before the last snapshot as they were)."""
+        return {stage: dict(row) for stage, row in self.st.profile.items()}
+
+    @contextlib.contextmanager
+    def _clock(self):
+        """Time spent inside counts as interface work."""
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._interface += time.perf_counter() - t0
 
     # --- phases ------------------------------------------------------------------------------
     def _displace(self) -> None:
@@ -292,7 +343,8 @@ class Protocol:
             if abs(st.step) < self.min_step:
                 self._collapsed(result)
             return
-        figures = p.state()
+        with self._clock():
+            figures = p.state()
         f_try = p.force_per_unit()
         change = figures.separation_change
         if change > STEP_SLACK and abs(st.step) > self.min_step and not jumping:
@@ -370,7 +422,8 @@ class Protocol:
                 st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
                 self._start_jump()
             return
-        figures = p.state()
+        with self._clock():
+            figures = p.state()
         d_try = p.grip_displacement
         change = figures.separation_change
         if change > STEP_SLACK or abs(d_try - st.d) > self.max_step:
@@ -434,17 +487,19 @@ class Protocol:
         """Accept the converged state: commit the interface history, record the step, update
         the peak. Returns (record, interface figures of the committed step)."""
         st, p = self.st, self.problem
-        p.commit()
-        figures = p.state()  # of the committed state (damage includes this step)
+        with self._clock():
+            p.commit()
+            figures = p.state()  # of the committed state (damage includes this step)
+            elastic, interface = p.energies()
+            kinetic, lowest = p.kinetic_energy(), p.lowest_z()
         st.external_work += 0.5 * (st.force + f_new) * (d_new - st.d)
-        elastic, interface = p.energies()
         u = self.per_unit
         rec = StepRecord(len(self.history), st.phase, d_new, f_new, st.step, result.iterations,
                          result.factorizations, result.residual,
                          st.elapsed + time.perf_counter() - self._t0, figures.contact_area * u,
                          figures.bonded_area * u, figures.damaged_area * u, figures.dissipated_energy * u,
                          elastic * u, interface * u, st.external_work, jump,
-                         p.kinetic_energy() * u, st.viscous_energy, p.lowest_z())
+                         kinetic * u, st.viscous_energy, lowest)
         self.history.append(rec)
         st.d, st.force, st.steps = d_new, f_new, len(self.history)
         if self.callback is not None:
