@@ -655,10 +655,11 @@ class Config:
                               "cell only so far (geometry.model = \"lattice\", geometry.cell = "
                               f"\"axisym\"), got {self.geometry.model} / {self.geometry.cell}")
         band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
-        if band is not None and band[2] > self.mesh.rim_size(self.geometry, self.material, self.cohesive):
+        h = self.mesh.rim_size(self.geometry, self.material, self.cohesive)
+        if band is not None and band[2] > h:
             raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[2]:.4g} mm, "
-                              "coarser than the rim size; raise it above "
-                              f"{self.mesh.rim_band_elements * band[2] / self.mesh.rim_size(self.geometry, self.material, self.cohesive):.3g}")
+                              f"coarser than the rim size {h:.4g} mm; raise it above "
+                              f"{self.mesh.rim_band_elements * band[2] / h:.3g}")
         if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
             raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
                               "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")
