@@ -28,7 +28,8 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   per quadrature point (``max_separation``, the largest effective separation since bonding,
   written ``max_opening`` before 2026-12-17 and still read under that name; ``bonded``, bond
   positions and normals), the state of the solver a resume needs (``kept_tangent``, the values
-  of a tangent kept for reuse, ``kept_solver``, ``linear_skip``, ``linear_backoff``; Riks
+  of a tangent kept for reuse, and ``kept_solver``, are kept once, in ``resume/`` with the
+  ``step`` of the snapshot they belong to, the largest; ``linear_skip``, ``linear_backoff``; Riks
   path-following: ``riks_direction``, ``riks_start``) and, as
   attributes, the ``labels`` (first_contact, max_compression, peak, every, last), the grip
   ``displacement`` and the protocol ``state`` (JSON) from which ``ngrve run --resume`` goes on.
@@ -59,6 +60,9 @@ from ngrve import __version__
 from ngrve.errors import ConfigError, NgrveError
 
 SCHEMA = "ngrve-history/0.2"
+# snapshot arrays that only a resume from the latest snapshot needs (the values of a tangent
+# kept for reuse, ngrve.solve.linear): kept once, in resume/, for the largest step
+LATEST_ONLY = ("kept_tangent", "kept_solver")
 STR_LENGTH = 16  # bytes of the string columns of history/ (phase)
 PART = ".part"
 
@@ -258,7 +262,8 @@ class HistoryWriter:
             if name in snaps:
                 del snaps[name]
             g = snaps.create_group(name)
-            for key, data in arrays.items():
+            latest = {k: v for k, v in arrays.items() if k in LATEST_ONLY}
+            for key, data in ((k, v) for k, v in arrays.items() if k not in LATEST_ONLY):
                 ds = g.create_dataset(key, data=data)
                 if key in UNITS:
                     ds.attrs["units"] = UNITS[key]
@@ -268,7 +273,35 @@ class HistoryWriter:
             g.attrs["state"] = _fixed(json.dumps(state or {}))
             g.attrs["written"] = 1
             self.file.flush()
+            self._write_latest(step, latest)
         self._guard(f"snapshot {step}", write)
+
+    def _write_latest(self, step: int, arrays: dict) -> None:
+        """The LATEST_ONLY arrays of the snapshot of the largest step so far, in ``resume/``
+        (attribute ``step``), overwritten in place by each later snapshot: a history holds one
+        kept tangent, not one per snapshot (nominal wedge, 17 snapshots: 35.7 MB with one in
+        every snapshot). ``step`` is -1 while they are being written, so a run killed then
+        resumes without them (correctly, if not to the last bit)."""
+        if not arrays:
+            return
+        group = self.file.require_group("resume")
+        if int(group.attrs.get("step", -1)) > step:
+            return  # a snapshot written late (the peak) of an earlier step
+        group.attrs["step"] = -1
+        self.file.flush()
+        for key, data in arrays.items():
+            data = np.asarray(data)
+            if key in group and group[key].shape == data.shape and group[key].dtype == data.dtype:
+                group[key][...] = data
+            else:
+                if key in group:
+                    del group[key]
+                group.create_dataset(key, data=data).attrs["units"] = UNITS.get(key, "")
+        for key in list(group):
+            if key not in arrays:
+                del group[key]
+        group.attrs["step"] = step
+        self.file.flush()
 
     def truncate(self, rows: int) -> None:
         """Keep the first ``rows`` history rows and the snapshots of those steps (resume)."""

@@ -106,7 +106,11 @@ class History:
         info = self.find_snapshot(which)
         with _open(self.path) as f:
             g = f["snapshots"][f"{info.step:04d}"]
-            return {k: v[()] for k, v in g.items()}
+            arrays = {k: v[()] for k, v in g.items()}
+            latest = f.get("resume")
+            if latest is not None and int(latest.attrs.get("step", -1)) == info.step:
+                arrays.update({k: v[()] for k, v in latest.items()})  # (see io.history)
+            return arrays
 
     def mesh_vertices(self) -> np.ndarray | None:
         """Vertex coordinates of the stored mesh (mm), or None."""
