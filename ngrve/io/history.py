@@ -18,8 +18,7 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   Written when the run returns (also when it stops without separating).
 - ``profile/PHASE/KIND``: where the wall time went (s), by phase (compress, retract, follow,
   jump) and kind of work (assemble, factor, solve, residual, constraint, interface, other,
-  total), with the
-  ``tries`` and ``accepted`` steps of each phase. Written when the run returns.
+  total), with the ``tries`` and ``accepted`` steps of each phase. Written when the run returns.
 - ``mesh/``: the Netgen mesh as written by ``Mesh.Save`` (``netgen_vol_gz``, bytes; enough to
   rebuild it without the builder) and, for other readers, ``vertices`` (mm), the volume
   ``elements`` and the ``boundary_elements`` with ``boundary_names``.

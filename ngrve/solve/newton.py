@@ -37,6 +37,7 @@ rho <= 0.25 is cheaper than a Newton iteration that would gain the same.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -277,8 +278,7 @@ def solve(system: Equilibrium, options: NewtonOptions,
     log.debug("newton with tangent reuse failed (%s); full Newton from the start", first.reason)
     system.vec.data = start
     system.linear.kept = None
-    again = iterate(system, NewtonOptions(options.tol, options.max_iterations, 0.0,
-                                          options.line_search, options.min_alpha), callback)
+    again = iterate(system, dataclasses.replace(options, reuse=0.0), callback)
     return NewtonResult(again.converged, first.iterations + again.iterations, again.residual,
                         again.reason, first.factorizations + again.factorizations)
 

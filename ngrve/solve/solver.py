@@ -9,6 +9,8 @@ rows; volume scale, mm^3, on the pressure rows: :meth:`AdhesionProblem.scales`).
 
 from __future__ import annotations
 
+import dataclasses
+
 from .linear import DirectSolver, dof_weights
 from .newton import Bordered, Equilibrium, NewtonOptions, NewtonResult, predict, solve, solve_bordered
 
@@ -45,9 +47,8 @@ class Solver:
         """Damped Newton from the current state at fixed grip (``reuse``: tangent reuse factor,
         default ``solver.tangent_reuse``)."""
         o = self.options
-        if max_iterations is not None or reuse is not None:
-            o = NewtonOptions(o.tol, max_iterations or o.max_iterations,
-                              o.reuse if reuse is None else reuse, o.line_search, o.min_alpha)
+        o = dataclasses.replace(o, max_iterations=max_iterations or o.max_iterations,
+                                reuse=o.reuse if reuse is None else reuse)
         return solve(self._equilibrium, o)
 
     def solve_along(self, constraint, tau: float) -> NewtonResult:
