@@ -279,8 +279,9 @@ class Protocol:
     # --- where the time goes -----------------------------------------------------------------
     def _charge(self, stage: str, before: dict, seconds: float, interface: float, accepted: int) -> None:
         """Add one try of ``stage`` to the profile: the direct solver's time by kind, the
-        interface history and figures, the rest ("other": predictors' vector work, constraint
-        integrals, Python), and the counts."""
+        interface history and figures, the rest ("other": the callbacks, so the history file's
+        rows; force residuals, the admissibility integral, the constraint's start, predictor
+        vector work, Python), and the counts."""
         row = self.st.profile.setdefault(stage, {k: 0 if k in PROFILE_COUNTS else 0.0
                                                  for k in PROFILE_KINDS})
         timings = self.solver.linear.timings
