@@ -306,7 +306,11 @@ class AdhesionProblem:
     def load_checkpoint(self, data) -> None:
         """Restore a :meth:`checkpoint` (arrays must come from the same mesh and order)."""
         target = {"solution": self.field.gfu.vec, **{k: gf.vec for k, gf in self._history_fields().items()}}
+        last = self.interface.history.last_fields()
+        older = not all(name in data for name in last)  # written before bonds were interpolated
         for name, vec in target.items():
+            if older and name in last:
+                continue
             key = name if name in data or name not in _OLD_NAMES else _OLD_NAMES[name]
             values = np.asarray(data[key])
             if values.shape != (vec.size,):
@@ -314,6 +318,8 @@ class AdhesionProblem:
                                  f"needs {vec.size} (different mesh or order?)")
             vec.FV().NumPy()[:] = values
         self.grip_displacement = float(np.asarray(data["grip_displacement"]))
+        if older:
+            self.interface.remember()
 
     def save(self):
         vec = self.field.gfu.vec.CreateVector()

@@ -6,14 +6,23 @@ At a point X of the substrate's interface faces (reference area dA, names of
 - the gap g = g(X + u) (mm), the signed distance to the rigid surface of :mod:`ngrve.physics.surfaces`
   (negative = penetration); its unit normal n = grad g / |grad g| (central differences);
 - the slip since bonding s = (x - x_b) - ((x - x_b) . n_b) n_b, |s|^2 (mm^2), with the position
-  x_b and surface normal n_b stored when the point bonded;
+  x_b and surface normal n_b where the point touched: a point whose gap closed during a step
+  (g_n > 0 at the last accepted step, g <= 0 now) bonds, at the step's end, at the linear
+  interpolation x_b = x_n + t (x - x_n), n_b = the normalised n_n + t (n - n_n), t = g_n / (g_n - g),
+  not where it slid to (unbonded contact is frictionless) by the end of the step;
 - the effective separation e = sqrt(max(g, 0)^2 + beta |s|^2) (mm) that drives damage;
 - the potential phi(g, s; m, b) (N/mm) of :mod:`ngrve.physics.cohesive`.
 
 History per interface quadrature point (:class:`InterfaceHistory`, on an
 ``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
-bond flag b (0/1), e at the last accepted step (mm), x_b and n_b; it changes only when a step is
+bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, and the gap, position and
+surface normal at the last accepted step (g_n, x_n, n_n); it changes only when a step is
 accepted (:meth:`Interface.commit`).
+
+Bonding where the point touched removes a first-order error in the compression step: bonded at
+the end of the step instead, the nominal axisymmetric pull-off (10 el/r, 7 um fillet, czm3)
+was 0.19029 mN with compression steps of up to 2 um and 0.19203 mN with 0.5 um (+0.9%; the
+retract steps, 2 against 0.5 um, moved it by 0.1%).
 """
 
 from __future__ import annotations
@@ -58,6 +67,9 @@ class InterfaceState:
     open_bonded_area: float  # bonded, inside the cohesive range (m below the separation)
     dissipated_energy: float
     separation_change: float  # largest |e - e_last| / limit over bonded points in the cohesive range
+    # fraction of the step taken after the first point that passed the peak opening delta0 in it
+    # ((e - delta0) / (e - e_last), largest over bonded points with m < delta0 <= e; 0: none)
+    peak_overshoot: float = 0.0
 
 
 class InterfaceHistory:
@@ -74,6 +86,9 @@ class InterfaceHistory:
         dim = mesh.dim
         self.x_bond = [ng.GridFunction(self.space, f"bond_position_{i}") for i in range(dim)]
         self.n_bond = [ng.GridFunction(self.space, f"bond_normal_{i}") for i in range(dim)]
+        self.g_last = ng.GridFunction(self.space, "last_gap")
+        self.x_last = [ng.GridFunction(self.space, f"last_position_{i}") for i in range(dim)]
+        self.n_last = [ng.GridFunction(self.space, f"last_normal_{i}") for i in range(dim)]
         self._scratch = ng.GridFunction(self.space)
 
     def values(self, cf) -> np.ndarray:
@@ -86,6 +101,14 @@ class InterfaceHistory:
         fields = {"max_separation": self.m, "bonded": self.b, "separation_at_last_step": self.e_last}
         fields.update({f"bond_position_{i}": gf for i, gf in enumerate(self.x_bond)})
         fields.update({f"bond_normal_{i}": gf for i, gf in enumerate(self.n_bond)})
+        fields.update(self.last_fields())
+        return fields
+
+    def last_fields(self) -> dict[str, ng.GridFunction]:
+        """The gap, position and normal at the last accepted step, by checkpoint name."""
+        fields = {"last_gap": self.g_last}
+        fields.update({f"last_position_{i}": gf for i, gf in enumerate(self.x_last)})
+        fields.update({f"last_normal_{i}": gf for i, gf in enumerate(self.n_last)})
         return fields
 
 
@@ -180,24 +203,46 @@ class Interface:
         elif self.activation == "contact":
             self._bond(self.gap_values() <= CLOSED_GAP)
         h.e_last.Set(self.separation_cf, definedon=self.region)
+        self.remember()
 
-    def _bond(self, new: np.ndarray) -> None:
-        """Bond the points ``new`` (mask) where they are now: store position and surface normal."""
+    def remember(self) -> None:
+        """Keep gap, position and normal of the accepted state (g_n, x_n, n_n)."""
+        h = self.history
+        h.g_last.Set(self.gap_cf, definedon=self.region)
+        for store, cf in zip(h.x_last + h.n_last, self.bond_cfs):
+            store.Set(cf, definedon=self.region)
+
+    def _bond(self, new: np.ndarray, gap: np.ndarray | None = None) -> None:
+        """Bond the points ``new`` (mask): store position and surface normal where each touched,
+        interpolated between the last accepted state and now by the gaps (``gap``: the gaps now;
+        None: where they are now)."""
         h = self.history
         b = h.b.vec.FV().NumPy()
         new = new & (b == 0) if self.activation == "contact" else new
         if not new.any():
             return
-        for store, cf in zip(h.x_bond + h.n_bond, self.bond_cfs):
-            store.vec.FV().NumPy()[new] = self.history.values(cf)[new]
+        now = [self.history.values(cf)[new] for cf in self.bond_cfs]
+        if gap is not None:
+            g_n = h.g_last.vec.FV().NumPy()[new]
+            t = np.clip(g_n / np.maximum(g_n - gap[new], 1e-300), 0.0, 1.0)
+            last = [gf.vec.FV().NumPy()[new] for gf in h.x_last + h.n_last]
+            now = [xl + t * (xc - xl) for xl, xc in zip(last, now)]
+            dim = len(h.x_bond)
+            norm = np.sqrt(sum(ni * ni for ni in now[dim:])) + 1e-300
+            now[dim:] = [ni / norm for ni in now[dim:]]
+        for store, values in zip(h.x_bond + h.n_bond, now):
+            store.vec.FV().NumPy()[new] = values
         b[new] = 1.0
 
     def commit(self) -> None:
-        """Accept the converged state: bond closed points, raise the damage history."""
+        """Accept the converged state: bond the points that touched during the step (where they
+        touched), raise the damage history, keep the state for the next step's bonds."""
         h = self.history
         if self.activation == "contact":
-            self._bond(self.gap_values() <= CLOSED_GAP)
+            gap = self.gap_values()
+            self._bond(gap <= CLOSED_GAP, gap)
         h.e_last.Set(self.separation_cf, definedon=self.region)
+        self.remember()
         if self.activation != "none":
             m, b = h.m.vec.FV().NumPy(), h.b.vec.FV().NumPy()
             np.maximum(m, np.where(b > 0, h.e_last.vec.FV().NumPy(), 0.0), out=m)
@@ -206,7 +251,8 @@ class Interface:
     def state(self) -> InterfaceState:
         """Interface figures; ``separation_change`` compares the change of effective separation e
         since the last accepted step with peak/2 (points below the peak) or (separation -
-        peak)/8 (softening points), so that both the peak and the softening are resolved."""
+        peak)/8 (softening points), so that both the peak and the softening are resolved;
+        ``peak_overshoot`` locates in the step the first point that passed the peak opening."""
         law, h = self.law, self.history
         e = self.separation_values()
         before = h.e_last.vec.FV().NumPy()
@@ -215,6 +261,9 @@ class Interface:
         limit = np.where(lo < law.peak_opening, 0.5 * law.peak_opening,
                          (law.separation_opening - law.peak_opening) / 8)
         change = float(np.max((np.abs(e - before) / limit)[active])) if active.any() else 0.0
+        crossing = active & (h.m.vec.FV().NumPy() < law.peak_opening) & (e >= law.peak_opening) & (e > before)
+        overshoot = (float(np.max(((e - law.peak_opening) / np.maximum(e - before, 1e-300))[crossing]))
+                     if crossing.any() else 0.0)
         w = self.field.volume_weight()
         mesh = self.field.mesh
 
@@ -228,7 +277,8 @@ class Interface:
         open_bonded = integral(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
                                * ng.IfPos(law.separation_opening - self.separation_cf, 1.0, 0.0))
         dissipated = integral(dissipated_energy_density(law, self.m, self.b))
-        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
+        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change,
+                              min(overshoot, 1.0))
 
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every gap >= the separation
