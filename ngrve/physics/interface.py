@@ -67,9 +67,6 @@ class InterfaceState:
     open_bonded_area: float  # bonded, inside the cohesive range (m below the separation)
     dissipated_energy: float
     separation_change: float  # largest |e - e_last| / limit over bonded points in the cohesive range
-    # fraction of the step taken after the first point that passed the peak opening delta0 in it
-    # ((e - delta0) / (e - e_last), largest over bonded points with m < delta0 <= e; 0: none)
-    peak_overshoot: float = 0.0
 
 
 class InterfaceHistory:
@@ -251,8 +248,7 @@ class Interface:
     def state(self) -> InterfaceState:
         """Interface figures; ``separation_change`` compares the change of effective separation e
         since the last accepted step with peak/2 (points below the peak) or (separation -
-        peak)/8 (softening points), so that both the peak and the softening are resolved;
-        ``peak_overshoot`` locates in the step the first point that passed the peak opening."""
+        peak)/8 (softening points), so that both the peak and the softening are resolved."""
         law, h = self.law, self.history
         e = self.separation_values()
         before = h.e_last.vec.FV().NumPy()
@@ -261,9 +257,6 @@ class Interface:
         limit = np.where(lo < law.peak_opening, 0.5 * law.peak_opening,
                          (law.separation_opening - law.peak_opening) / 8)
         change = float(np.max((np.abs(e - before) / limit)[active])) if active.any() else 0.0
-        crossing = active & (h.m.vec.FV().NumPy() < law.peak_opening) & (e >= law.peak_opening) & (e > before)
-        overshoot = (float(np.max(((e - law.peak_opening) / np.maximum(e - before, 1e-300))[crossing]))
-                     if crossing.any() else 0.0)
         w = self.field.volume_weight()
         mesh = self.field.mesh
 
@@ -277,8 +270,7 @@ class Interface:
         open_bonded = integral(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
                                * ng.IfPos(law.separation_opening - self.separation_cf, 1.0, 0.0))
         dissipated = integral(dissipated_energy_density(law, self.m, self.b))
-        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change,
-                              min(overshoot, 1.0))
+        return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every gap >= the separation

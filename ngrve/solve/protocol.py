@@ -83,13 +83,6 @@ MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until 
 # viscosity carries the body through an unstable detachment
 UNSEPARATED = (2.0, 50.0)  # not separated by d = 2 |d_min| + 50 x the separation opening
 MAX_STEPS = 4000
-# the pull-off is the largest force of the path, and near it the discrete path is serrated: the
-# force rises until the next interface point passes the peak opening delta0, then drops. A
-# step within PEAK_BAND of the largest force so far in which a point passed delta0 is repeated,
-# cut to land just past that point (PEAK_TOL x the force past it), down to PEAK_MIN_CUT of it
-PEAK_BAND = 0.02
-PEAK_TOL = 1e-3
-PEAK_MIN_CUT = 0.02
 PROFILE_COUNTS = ("tries", "accepted")
 PROFILE_KINDS = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other",
                  "total") + PROFILE_COUNTS
@@ -359,11 +352,6 @@ class Protocol:
             self._reject(saved)
             st.step *= max(MIN_CUT, STEP_TARGET / change)
             return
-        cut = self._peak_cut(figures, f_try)
-        if cut is not None and abs(st.step) * cut >= self.min_step and not jumping:
-            self._reject(saved)
-            st.step *= cut
-            return
         if (st.phase == "compress" and cfg.indentation == 0 and f_try < -cfg.preload * (1 + PRELOAD_TOL)
                 and abs(st.step) > self.min_step):
             self._reject(saved)
@@ -443,13 +431,8 @@ class Protocol:
             self._reject(saved)
             st.tau *= max(MIN_CUT, STEP_TARGET / max(change, abs(d_try - st.d) / self.max_step))
             return
-        f_try = p.force_per_unit()
-        cut = self._peak_cut(figures, f_try)
-        if cut is not None and st.tau * cut >= st.tau_min:
-            self._reject(saved)
-            st.tau *= cut
-            return
         st.arc_failures = 0
+        f_try = p.force_per_unit()
         st.step = d_try - st.d
         rec, figures = self._accept(result, d_try, f_try, False)
         self._end_if_separated(figures, past_peak=True)
@@ -489,22 +472,6 @@ class Protocol:
             self._start_jump()
         else:
             st.reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
-
-    def _peak_cut(self, figures, f_try: float) -> float | None:
-        """The factor of a step to repeat because it passed the pull-off unresolved, or None:
-        within PEAK_BAND of the largest tensile force so far (this step's included), a point
-        passed delta0 during the step (the force drops after it) and the force changed by more
-        than PEAK_TOL over the part of the step after it (the change taken as linear in the
-        step). The repeat aims just past the point."""
-        overshoot, f_old = figures.peak_overshoot, self.st.force
-        top = max(f_old, f_try)
-        if overshoot <= 0 or top <= 0 or top < (1 - PEAK_BAND) * max(self.st.peak_f, top):
-            return None
-        change = abs(f_try - f_old)
-        allowed = PEAK_TOL * top
-        if overshoot * change <= allowed:
-            return None
-        return max(PEAK_MIN_CUT, 1 - overshoot + 0.5 * allowed / change)
 
     def _growth(self, result, change: float) -> float:
         """Factor for the next step after an accepted one: x GROWTH after an easy step (<=
