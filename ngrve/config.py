@@ -113,6 +113,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         > 0, in cohesive-zone lengths l (nominal czm3 case, band of l/8 at the 7 um rim:
         widening the inner part 3 -> 6 l moved the pull-off by 0.02%, the outer part 3 -> 6 l
         by 0.08%).
+    ``interface_order = 0``
+        Integer >= 0: order k of the interface quadrature whose points carry the damage
+        history (Gauss rules exact to degree k on segments, degree 2k on triangles); 0 =
+        automatic, 8 x order on 2D (axisymmetric) meshes, 2 x order on 3D meshes
+        (:func:`ngrve.physics.interface.interface_rule_order`).
     ``build = "netgen"``
         ``"netgen"`` (each cell meshed by Netgen, curved to the element order) |
         ``"wedge_images"`` (lattice wedge, triangle, periodic: the wedge's Netgen mesh and its
@@ -154,7 +159,7 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         (auto: the first of the three that solves a tangent accurately, per factorisation; one
         that failed is tried again after 4, 8, 16, ... factorisations).
     ``compile = "auto"``
-        ``"auto"`` (3D problems of 2500 DOFs or more: the bulk energy is compiled to machine
+        ``"auto"`` (3D problems of 2500 DOFs or more, 2D of 1500 or more: the bulk energy is compiled to machine
         code by NGSolve's ``Compile(realcompile=True)``, about 7 s once per process (once per
         machine where ``ngscxx`` finds ccache: see README), and reused
         by every later problem of the same field layout and shear modulus, smaller ones
@@ -530,6 +535,7 @@ class MeshConfig(_Section):
     max_size: float = field(default=0.0, metadata=_at_least(0, "mm"))
     contact_radius: float = field(default=0.0, metadata=_at_least(0, "mm"))
     build: MeshBuild = "netgen"
+    interface_order: int = field(default=0, metadata=_at_least(0))
     rim_band_elements: float = field(default=0.0, metadata=_at_least(0))
     rim_band_inner: float = field(default=3.0, metadata=_above(0))
     rim_band_outer: float = field(default=6.0, metadata=_above(0))

@@ -26,7 +26,6 @@ from .errors import NgrveError
 from .io.history import HistoryWriter, part_path
 from .meshing import MeshedModel, build_mesh
 from .physics.adhesion import AdhesionProblem
-from .physics.interface import interface_rule_order
 from .solve.protocol import Protocol, ProtocolState, RunResult, StepRecord
 from .runtime import task_manager
 
@@ -161,7 +160,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             problem = AdhesionProblem(config, model)
             if writer:
                 writer.set_attributes(dofs=problem.field.ndof,
-                                      interface_rule_order=interface_rule_order(config.mesh.order))
+                                      interface_rule_order=problem.interface.history.rule_order)
             state = records = None
             if resume is not None:
                 prepare, state, records = resume

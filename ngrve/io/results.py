@@ -179,12 +179,13 @@ class History:
         from geometry.names import interface_region
 
         from ngrve.physics.cohesive import make_law
-        from ngrve.physics.interface import Interface, interface_rule_order
+        from ngrve.physics.interface import Interface
         from ngrve.physics.surfaces import rigid_surface
 
         state, arrays, field_ = self._deformed(which)
         cfg = self.config
-        order = int(self.attrs.get("interface_rule_order", interface_rule_order(cfg.mesh.order)))
+        # files without the attribute were written with the rule of order 2 x element order
+        order = int(self.attrs.get("interface_rule_order", 2 * cfg.mesh.order))
         law = make_law(cfg.cohesive)
         interface = Interface(field_, rigid_surface(cfg.geometry), law, cfg.cohesive.activation,
                               0.0, cfg.cohesive.shear_ratio,

@@ -39,7 +39,7 @@ from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, comp
 from ngrve.meshing import MeshedModel
 from ngrve.physics.surfaces import rigid_surface
 
-from .interface import Interface
+from .interface import Interface, interface_rule_order
 from .rates import InterfaceDrag, InterfaceViscosity, Newmark
 
 log = logging.getLogger(__name__)
@@ -141,7 +141,9 @@ class AdhesionProblem:
         K_c = c.contact_stiffness or max(CONTACT_STIFFNESS[0] * c.stiffness,
                                          CONTACT_STIFFNESS[1] * self.mu / h)
         self.interface = Interface(self.field, rigid_surface(config.geometry), make_law(c),
-                                   c.activation, K_c, c.shear_ratio, self.region, config.mesh.order)
+                                   c.activation, K_c, c.shear_ratio, self.region, config.mesh.order,
+                                   interface_rule_order(config.mesh.order, mesh.dim,
+                                                        config.mesh.interface_order))
         self.law = self.interface.law
         self.rules = self.interface.rules
         self.drag = InterfaceDrag(self.interface)

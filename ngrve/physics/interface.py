@@ -42,19 +42,38 @@ CLOSED_GAP = 1e-12  # mm: a point whose gap is at most this has touched (contact
 NORMAL_STEP = 1e-7  # mm, central-difference step of the surface normal grad g / |grad g|
 
 
-def interface_rule_order(order: int) -> int:
+AXISYMMETRIC_RULE = 8  # x element order: interface quadrature order on 2D meshes
+SOLID_RULE = 2         # x element order: on 3D meshes
+
+
+def interface_rule_order(order: int, dim: int = 3, asked: int = 0) -> int:
     """Order k of the interface quadrature space (``IntegrationRuleSpaceSurface``) whose points
-    carry the damage history, for elements of ``order``: k = 2 x order, NGSolve's triangle rule
-    of degree 2k (25 points for P2). From degree 8 on these are collapsed (Duffy) Gauss rules:
-    invariant under swapping a triangle's vertices 1 and 2 (the collapse is at vertex 0), not
-    under other renumberings. Mirrored copies of surface triangles must therefore swap vertices
-    1 and 2 (geometry/images.py does), or the cells built from wedge images would sample the
-    kinked contact and cohesive integrand at points that are not mirror images (measured with
-    the swap 0-1: wedge vs triangle cell 0.14% apart in compression, the triangle's solution
-    0.75% off mirror symmetry at 0.25 um indentation; with 1-2: 1.6e-7). The symmetric rules of
-    degree <= 6 (12 points) avoid the question but sample the contact edge coarsely: the
+    carry the damage history, for elements of ``order`` on a mesh of dimension ``dim``:
+    ``asked`` if > 0 (``mesh.interface_order``), else AXISYMMETRIC_RULE x order in 2D and
+    SOLID_RULE x order in 3D.
+
+    2D (segments, k + 1 points each: the nominal axisymmetric cell's 19 interface segments at
+    10 el/r carry 95 / 171 / 323 points at k = 4 / 8 / 16): near the pull-off the discrete
+    path is serrated, the force rising until the next quadrature point passes the peak
+    opening and then dropping, and the pull-off is the top of a serration. Nominal
+    axisymmetric cell, 10 el/r, 7 um fillet, czm3, pull-off in mN at grip steps of 2 um /
+    0.5 um: k = 4 0.19127 / 0.19244 (+0.61%), k = 8 0.18892 / 0.18868 (-0.13%), k = 16
+    0.18843 / 0.18849 (+0.03%). The serration put the pull-off about 2% high and made it
+    depend on the step; at k = 16 it does not.
+
+    3D: k = 2 x order, NGSolve's triangle rule of degree 2k (25 points for P2). From degree 8
+    on these are collapsed (Duffy) Gauss rules: invariant under swapping a triangle's
+    vertices 1 and 2 (the collapse is at vertex 0), not under other renumberings. Mirrored
+    copies of surface triangles must therefore swap vertices 1 and 2 (geometry/images.py
+    does), or the cells built from wedge images would sample the kinked contact and cohesive
+    integrand at points that are not mirror images (measured with the swap 0-1: wedge vs
+    triangle cell 0.14% apart in compression, the triangle's solution 0.75% off mirror
+    symmetry at 0.25 um indentation; with 1-2: 1.6e-7). The symmetric rules of degree <= 6
+    (12 points) avoid the question but sample the contact edge coarsely: the
     nominal pull-off moved by 2.2% at 6 elements along the radius."""
-    return 2 * order
+    if asked > 0:
+        return asked
+    return (AXISYMMETRIC_RULE if dim == 2 else SOLID_RULE) * order
 
 
 @dataclass(frozen=True)
@@ -73,7 +92,8 @@ class InterfaceHistory:
     """The per-quadrature-point history of the interface region (see the module docstring)."""
 
     def __init__(self, mesh, region, order: int, rule_order: int | None = None):
-        rule_order = interface_rule_order(order) if rule_order is None else rule_order
+        rule_order = interface_rule_order(order, mesh.dim) if rule_order is None else rule_order
+        self.rule_order = rule_order
         self.space = IntegrationRuleSpaceSurface(mesh, order=rule_order, definedon=region)
         self.region = region
         self.rules = self.space.GetIntegrationRules()
