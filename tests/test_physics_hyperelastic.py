@@ -220,3 +220,29 @@ def test_compiled_energy_reused_on_another_mesh():
     (K1, R1), (K2, R2) = results
     assert np.max(np.abs(K1 - K2)) <= 1e-12 * np.max(np.abs(K2))
     assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))
+
+
+@pytest.mark.skipif(not hyperelastic._compiler(), reason="no ngscxx (C++ compilation) here")
+def test_compiled_axisymmetric_energy_matches_interpreted():
+    """The axisymmetric bulk energy compiled to machine code ("auto" compiles 2D fields of 1500
+    DOFs or more) assembles the interpreted residual and tangent to round-off (1e-12) in a
+    finitely deformed state of a meridian section off the axis (r in [0.5, 1.5])."""
+    material = NeoHookean(MU)
+    mesh = ng.Mesh(OCCGeometry(Rectangle(1, 1).Face().Move((0.5, 0, 0)), dim=2).GenerateMesh(maxh=0.3))
+    field = MixedField(mesh, order=2, axisymmetric=True)
+    ur, uz, p = field.gfu.components
+    ur.Set(0.05 * sin(2 * x + y) * x)
+    uz.Set(0.08 * cos(x - y) + 0.03 * x * y)
+    p.Set(0.01 * cos(x + y))
+    results = []
+    for energy in (compiled_bulk_energy(field, material, "real"), bulk_energy(field, material).Compile()):
+        form = ng.BilinearForm(field.space, symmetric=True)
+        form += ng.Variation(energy * ng.dx)
+        form.AssembleLinearization(field.gfu.vec)
+        res = field.gfu.vec.CreateVector()
+        form.Apply(field.gfu.vec, res)
+        results.append((form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()))
+    (K1, R1), (K2, R2) = results
+    assert np.max(np.abs(R2)) > 1e-6 * MU  # a deformed state: the residual is not zero
+    assert np.max(np.abs(K1 - K2)) <= 1e-12 * np.max(np.abs(K2))
+    assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))

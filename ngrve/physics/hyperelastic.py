@@ -42,7 +42,12 @@ logger = logging.getLogger(__name__)
 
 AXES = ("x", "y", "z")
 COMPILE_MODES = ("auto", "real", "none")
-AUTO_COMPILE_DOFS = 2500
+# "auto" compiles fields of at least this many DOFs, by mesh dimension. 2D (axisymmetric, P2,
+# one thread): interpreted 14.0 ms per tangent and 2.97 ms per residual at 707 DOFs, 87.7 and
+# 19.3 ms at 4192; compiled 4.9 / 1.32 and 35.8 / 3.55 ms; compiling takes 3.2 s with ccache
+# holding the code (12 s without), which a run of about 250 tangents and 1500 residuals repays
+# from about 1500 DOFs
+AUTO_COMPILE_DOFS = {2: 1500, 3: 2500}
 AXIS_TOL = 1e-12  # mm: points with r below this are on the axis
 # bulk energies compiled to machine code, by field layout and shear modulus (see
 # compiled_bulk_energy)
@@ -170,8 +175,9 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     the tangent about 2-3x faster than interpreted, for about 7 s of C++ compilation, under 1 s
     where NGSolve's ``ngscxx`` finds ccache with this code in its cache);
     ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
-    for 3D fields of at least ``AUTO_COMPILE_DOFS`` DOFs (the nominal wedge cell at 10 el/r:
-    3237; smaller runs finish before compilation would pay); ``"none"`` interprets. A
+    for fields of at least ``AUTO_COMPILE_DOFS`` DOFs (3D 2500: the nominal wedge cell at 10
+    el/r has 3237; 2D 1500: the axisymmetric cell at 40 el/r has 1978, with the rim band at
+    n = 8 4192; smaller runs finish before compilation would pay); ``"none"`` interprets. A
     compiled energy is kept for the rest of the process and reused by every field of the same
     layout (dimension, order, periodicity) and shear modulus: its code
     refers to the trial functions through their differential operators, not their mesh, so it
@@ -186,7 +192,7 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     key = (field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
     if key in _COMPILED:
         return _COMPILED[key]
-    if mode == "auto" and (field.axisymmetric or field.ndof < AUTO_COMPILE_DOFS):
+    if mode == "auto" and field.ndof < AUTO_COMPILE_DOFS[field.mesh.dim]:
         return energy.Compile()
     if not _compiler():
         logger.warning("no ngscxx on PATH: the bulk energy is interpreted (solver.compile)")
