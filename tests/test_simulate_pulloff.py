@@ -144,18 +144,27 @@ def test_smoothing_does_not_move_pull_off():
 
 def test_axisym_mesh_convergence():
     """Nominal configuration, axisymmetric cell, 10/20/40 elements along the radius: the
-    pull-off differences shrink and the finest two agree within 2%. Measured (default solver,
-    one run each): 0.19012 / 0.18776 / 0.18597 mN (observed order 0.39); full Newton
-    0.19025 / 0.18775 / 0.18622 (0.71); earlier 0.19031 / 0.18788 / 0.18622 (0.55). Round-off
-    (threads, direct solver, tangent reuse) picks the branch through the serrated detachment
-    and moves a pull-off by up to 0.2%, as much as the 20-to-40 difference itself, so the
-    observed order ranges from 0.27 to 0.81 between runs and is not asserted."""
+    pull-off falls as the contact edge is resolved and the finest two agree within 1%.
+    Measured with the interface rule of order 16 (one run each, interpreted): 0.18843 /
+    0.18780 / 0.18636 mN; the differences grow (-0.33%, -0.77%), so this family is not in
+    its asymptotic range and no order is asserted (with the serrated rule of order 4 it was
+    0.19029 / 0.18772 / 0.18589, differences shrinking, but those moved by up to 0.6% with
+    the grip step)."""
     F = [_run("geometry.cell=axisym", f"mesh.elements_per_radius={n}").result.pull_off_force
          for n in (10, 20, 40)]
-    d1, d2 = abs(F[1] - F[0]), abs(F[2] - F[1])
-    assert d2 < d1
     assert F[0] > F[1] > F[2]  # convergence from above, as the contact edge is resolved
-    assert F[2] == pytest.approx(F[1], rel=0.02)
+    assert F[2] == pytest.approx(F[1], rel=0.01)
+
+
+def test_axisym_pull_off_does_not_depend_on_the_grip_step():
+    """The interface quadrature resolves the detachment within each element (order 16 on 2D
+    meshes): the nominal axisymmetric pull-off at 10 el/r with grip steps of at most 0.5 um
+    is that of 2 um steps within 0.1% (measured +0.03%; with the rule of order 4 the
+    detachment was serrated point by point and the finer steps gave +0.61%)."""
+    coarse, fine = (_run("geometry.cell=axisym", "solver.compile=none", f"loading.max_step={h}")
+                    .result for h in (0.002, 0.0005))
+    assert coarse.completed and fine.completed
+    assert fine.pull_off_force == pytest.approx(coarse.pull_off_force, rel=1e-3)
 
 
 def test_run_writes_history(tmp_path):
