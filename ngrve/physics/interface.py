@@ -19,10 +19,11 @@ bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, and the gap, p
 surface normal at the last accepted step (g_n, x_n, n_n); it changes only when a step is
 accepted (:meth:`Interface.commit`).
 
-Bonding where the point touched removes a first-order error in the compression step: bonded at
-the end of the step instead, the nominal axisymmetric pull-off (10 el/r, 7 um fillet, czm3)
-was 0.19029 mN with compression steps of up to 2 um and 0.19203 mN with 0.5 um (+0.9%; the
-retract steps, 2 against 0.5 um, moved it by 0.1%).
+Bonding where the point touched makes the bonds independent of the compression step. Its
+effect was small: nominal axisymmetric cell (10 el/r, 7 um fillet, czm3, interface rule of
+order 4), pull-off at grip steps of 2 um against 0.5 um 0.19029 / 0.19189 mN (+0.84%) bonded
+at the step's end, 0.19127 / 0.19244 mN (+0.61%) bonded where the points touched; the rest
+was the serrated detachment that the finer 2D rule removes (:func:`interface_rule_order`).
 """
 
 from __future__ import annotations
@@ -217,15 +218,21 @@ class Interface:
         h.b.vec[:] = 0.0
         if self.activation == "always":
             self._bond(np.ones(h.b.vec.size, dtype=bool))
-        elif self.activation == "contact":
-            self._bond(self.gap_values() <= CLOSED_GAP)
+        gap = None
+        if self.activation == "contact":
+            gap = self.gap_values()
+            self._bond(gap <= CLOSED_GAP)
         h.e_last.Set(self.separation_cf, definedon=self.region)
-        self.remember()
+        self.remember(gap)
 
-    def remember(self) -> None:
-        """Keep gap, position and normal of the accepted state (g_n, x_n, n_n)."""
+    def remember(self, gap: np.ndarray | None = None) -> None:
+        """Keep gap, position and normal of the accepted state (g_n, x_n, n_n); ``gap``: its
+        gaps where already evaluated."""
         h = self.history
-        h.g_last.Set(self.gap_cf, definedon=self.region)
+        if gap is None:
+            h.g_last.Set(self.gap_cf, definedon=self.region)
+        else:
+            h.g_last.vec.FV().NumPy()[:] = gap
         for store, cf in zip(h.x_last + h.n_last, self.bond_cfs):
             store.Set(cf, definedon=self.region)
 
@@ -255,11 +262,12 @@ class Interface:
         """Accept the converged state: bond the points that touched during the step (where they
         touched), raise the damage history, keep the state for the next step's bonds."""
         h = self.history
+        gap = None
         if self.activation == "contact":
             gap = self.gap_values()
             self._bond(gap <= CLOSED_GAP, gap)
         h.e_last.Set(self.separation_cf, definedon=self.region)
-        self.remember()
+        self.remember(gap)
         if self.activation != "none":
             m, b = h.m.vec.FV().NumPy(), h.b.vec.FV().NumPy()
             np.maximum(m, np.where(b > 0, h.e_last.vec.FV().NumPy(), 0.0), out=m)
