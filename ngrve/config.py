@@ -115,7 +115,7 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         by 0.08%).
     ``interface_order = 0``
         Integer >= 0: order k of the interface quadrature whose points carry the damage
-        history (Gauss rules exact to degree k on segments, degree 2k on triangles); 0 =
+        history (k + 1 points per segment, NGSolve's rule of degree 2k on triangles); 0 =
         automatic, 8 x order on 2D (axisymmetric) meshes, 2 x order on 3D meshes
         (:func:`ngrve.physics.interface.interface_rule_order`).
     ``build = "netgen"``
@@ -159,8 +159,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         (auto: the first of the three that solves a tangent accurately, per factorisation; one
         that failed is tried again after 4, 8, 16, ... factorisations).
     ``compile = "auto"``
-        ``"auto"`` (3D problems of 2500 DOFs or more, 2D of 1500 or more: the bulk energy is compiled to machine
-        code by NGSolve's ``Compile(realcompile=True)``, about 7 s once per process (once per
+        ``"auto"`` (3D problems of 2500 DOFs or more, 2D of 1500 or more: the bulk energy is
+        compiled to machine code by NGSolve's ``Compile(realcompile=True)``, about 7 s once per process (once per
         machine where ``ngscxx`` finds ccache: see README), and reused
         by every later problem of the same field layout and shear modulus, smaller ones
         included; other problems are interpreted) | ``"real"`` (compile always) | ``"none"``

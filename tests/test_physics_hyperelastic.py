@@ -190,6 +190,16 @@ def test_convergence_rate_axisymmetric_manufactured():
     assert _rate(hs, ep) >= 1.8, ep
 
 
+def _assembled(field, energy):
+    """(tangent values, residual) of the energy form of ``energy`` at the field's state."""
+    form = ng.BilinearForm(field.space, symmetric=True)
+    form += ng.Variation(energy * ng.dx)
+    form.AssembleLinearization(field.gfu.vec)
+    res = field.gfu.vec.CreateVector()
+    form.Apply(field.gfu.vec, res)
+    return form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()
+
+
 @pytest.mark.skipif(not hyperelastic._compiler(), reason="no ngscxx (C++ compilation) here")
 def test_compiled_energy_reused_on_another_mesh():
     """The bulk energy compiled to machine code once (solver.compile) is reused for fields of
@@ -209,15 +219,7 @@ def test_compiled_energy_reused_on_another_mesh():
     for i, ui in enumerate(u):
         ui.Set(0.1 * sin(2 * x + y) * (i + 1) + 0.05 * z * z)
     p.Set(0.01 * cos(x + z))
-    results = []
-    for energy in (compiled, bulk_energy(other, material).Compile()):
-        form = ng.BilinearForm(other.space, symmetric=True)
-        form += ng.Variation(energy * ng.dx)
-        form.AssembleLinearization(other.gfu.vec)
-        res = other.gfu.vec.CreateVector()
-        form.Apply(other.gfu.vec, res)
-        results.append((form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()))
-    (K1, R1), (K2, R2) = results
+    (K1, R1), (K2, R2) = (_assembled(other, e) for e in (compiled, bulk_energy(other, material).Compile()))
     assert np.max(np.abs(K1 - K2)) <= 1e-12 * np.max(np.abs(K2))
     assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))
 
@@ -234,15 +236,8 @@ def test_compiled_axisymmetric_energy_matches_interpreted():
     ur.Set(0.05 * sin(2 * x + y) * x)
     uz.Set(0.08 * cos(x - y) + 0.03 * x * y)
     p.Set(0.01 * cos(x + y))
-    results = []
-    for energy in (compiled_bulk_energy(field, material, "real"), bulk_energy(field, material).Compile()):
-        form = ng.BilinearForm(field.space, symmetric=True)
-        form += ng.Variation(energy * ng.dx)
-        form.AssembleLinearization(field.gfu.vec)
-        res = field.gfu.vec.CreateVector()
-        form.Apply(field.gfu.vec, res)
-        results.append((form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()))
-    (K1, R1), (K2, R2) = results
+    (K1, R1), (K2, R2) = (_assembled(field, e) for e in (compiled_bulk_energy(field, material, "real"),
+                                                          bulk_energy(field, material).Compile()))
     assert np.max(np.abs(R2)) > 1e-6 * MU  # a deformed state: the residual is not zero
     assert np.max(np.abs(K1 - K2)) <= 1e-12 * np.max(np.abs(K2))
     assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))
