@@ -227,19 +227,22 @@ def test_richardson_recovers_a_power_law():
 
 
 def test_speed_accuracy_fast():
-    """Axisymmetric P2 at 5, 10, 20 el/r and the wedge at 4 (about 25 s): the errors against the
-    Richardson reference fall with the mesh (measured 6.2%, 1.5%, 0.4%, p = 2.0 from these
-    three), the reference lies beyond the finest run on the side the sequence moves to, and
-    every run is charted with its DOFs (the wall times are figures, not asserted)."""
-    report = _load("speed_accuracy").main(["--fast"])
+    """Axisymmetric P2 at 10, 20, 40 el/r and the wedge at 4 (about 60 s). The family is not yet
+    asymptotic (its differences grow), so its reference is the finest rim-band run stored in
+    studies/data/references.json, at half the finest element here: the errors against it fall
+    with the mesh (measured 1.42%, 1.08%, 0.30%), every run lies on the side the family comes
+    from (above), and the chart is drawn (wall times are figures, not asserted)."""
+    study = _load("speed_accuracy")
+    report = study.main(["--fast"])
     ax = sorted((r for r in report["rows"] if r["cell"] == "axisym"), key=lambda r: r["n"])
     assert all(r["finished"] for r in report["rows"])
+    ref, p, how = report["references"]["axisym P2"]
+    assert p is None and "not" in how  # differences that grow give no extrapolation
+    stored, _, _ = report["references"]["axisym stored"]
+    assert stored == study.stored_reference("axisym_nominal_rim_band")
     errors = [r["error"] for r in ax]
     assert errors[0] > errors[1] > errors[2] > 0
-    ref, p, _ = report["references"]["axisym P2"]
-    assert p is not None and p > 0
-    F = [r["pull_off_force"] for r in ax]
-    assert (F[2] - ref) * (F[1] - F[2]) > 0  # the reference continues the sequence's trend
+    assert all(r["pull_off_force"] > stored for r in ax)
     assert (pathlib.Path(STUDIES) / "out" / "speed_accuracy.png").stat().st_size > 5000
 
 

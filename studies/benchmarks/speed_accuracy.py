@@ -15,14 +15,18 @@ ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F
 is the reference and the table says so): the hexagonal cells share the wedge's (exact cells:
 the same force per pillar up to their own meshes' error), the axisymmetric cell has its own,
 and its distance from the hexagonal reference is the error of the axisymmetric approximation.
-Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and speed_accuracy.png
-(error against wall time; wall time against DOFs).
-``--fast`` (CI): axisymmetric P2 at 5, 10, 20 and the wedge at 4.
+Where the axisymmetric family gives no extrapolation, its reference is the finest rim-band run
+stored in studies/data/references.json (``axisym_nominal_rim_band``, 0.875 um elements at the
+rim, finer than any run here), not the finest run of the family itself (which would have no
+error by construction). Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and
+speed_accuracy.png (error against wall time; wall time against DOFs).
+``--fast`` (CI): axisymmetric P2 at 10, 20, 40 and the wedge at 4.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import pathlib
 import time
@@ -36,7 +40,14 @@ WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt
 FULL = ([("wedge", 2, n) for n in WEDGE_LEVELS]
         + [("triangle", 2, 4), ("periodic", 2, 4)]
         + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
-FAST = [("axisym", 2, n) for n in (5, 10, 20)] + [("wedge", 2, 4)]
+FAST = [("axisym", 2, n) for n in (10, 20, 40)] + [("wedge", 2, 4)]
+REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "data" / "references.json"
+STORED_AXISYM = "axisym_nominal_rim_band"
+
+
+def stored_reference(name: str) -> float:
+    """A pull-off (N per pillar) stored in studies/data/references.json."""
+    return float(json.loads(REFERENCES.read_text())[name]["pull_off_force"])
 
 
 def run(cell: str, order: int, n: int, reuse: bool = False) -> dict:
@@ -107,9 +118,14 @@ def main(argv=None) -> dict:
         levels = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "axisym" and r["order"] == order]
         if levels:
             refs[f"axisym P{order}"] = richardson(levels)
-    # the axisymmetric reference: a Richardson estimate (P3 preferred), else the finest P3 run
+    # the axisymmetric reference: a Richardson estimate (P3 preferred), else the stored rim-band run
     extrapolated = [k for k in ("axisym P3", "axisym P2") if k in refs and refs[k][1] is not None]
-    ax_key = extrapolated[0] if extrapolated else ("axisym P3" if "axisym P3" in refs else "axisym P2")
+    if extrapolated:
+        ax_key = extrapolated[0]
+    else:
+        ax_key = "axisym stored"
+        refs[ax_key] = (stored_reference(STORED_AXISYM), None,
+                        f"studies/data/references.json: {STORED_AXISYM}")
     ax_ref = refs[ax_key][0]
     for r in rows:
         ref = ax_ref if r["cell"] == "axisym" else refs["hexagonal"][0]
