@@ -96,11 +96,15 @@ class RimBand:
     """A band of element size ``size`` (mm) around the rim on the bottom face: from
     ``inner`` mm inside the rim (on the pillar top, where the crack front runs before the peak)
     to ``outer`` mm outside it (on the backing, where the substrate wraps the rim under the
-    preload), graded by Netgen to ``rim_size`` elsewhere on the pillar top."""
+    preload), graded by Netgen to ``rim_size`` elsewhere on the pillar top. With ``core`` > 0
+    the size ``size`` holds only within ``core`` mm of the rim on both sides (a fillet's
+    scale), and the rest of the band has ``coarse`` (the cohesive zone's scale)."""
 
     inner: float
     outer: float
     size: float
+    core: float = 0.0
+    coarse: float = 0.0
 
 
 def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float,
@@ -117,6 +121,9 @@ def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float
             raise ValueError(f"band: a rim band is built on the axisymmetric cell only, got {kind!r}")
         if min(band.inner, band.outer, band.size) <= 0 or band.size > rim_size:
             raise ValueError(f"band: inner, outer and size must be > 0 and size <= rim_size "
+                             f"{rim_size:g} mm, got {band}")
+        if band.core < 0 or (band.core > 0 and not band.size <= band.coarse <= rim_size):
+            raise ValueError(f"band: core must be >= 0, and with a core size <= coarse <= rim_size "
                              f"{rim_size:g} mm, got {band}")
     if kind == "periodic" and pitch <= min_periodic_pitch(pillar_radius):
         raise ValueError(f"pitch: the periodic cell needs pitch > 4 r / sqrt(3) = "
@@ -238,7 +245,9 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
     The backing edge carries a collar r < x < r + 4 h of element size h, so that the rim is
     refined on both sides (Netgen's 2D mesher ignores vertex mesh sizes). With a ``band``, the
     bottom edge is split at r - inner and r + outer instead (each end kept inside the edge it
-    cuts, half-way at most), and both parts next to the rim get the band's size.
+    cuts, half-way at most), and both parts next to the rim get the band's size; with a core,
+    at r - core and r + core too where those fall inside the band, the core's parts getting
+    the band's size and the parts beyond it the band's coarse size.
     """
     R = axisym_cell_radius(plane.pitch)
     if R <= r:
@@ -246,8 +255,13 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
     if band is None:
         cuts, sizes = [r, collar_radius("axisym", r, plane.pitch, h)], [h, h]
     else:
-        cuts = [r - min(band.inner, 0.5 * r), r, min(r + band.outer, 0.5 * (r + R))]
-        sizes = [h, band.size, band.size]
+        lo, hi = r - min(band.inner, 0.5 * r), min(r + band.outer, 0.5 * (r + R))
+        cuts, sizes = [lo, r, hi], [h, band.size, band.size]
+        if band.core > 0:
+            if r - band.core > lo + _TOL:
+                cuts, sizes = [lo, r - band.core] + cuts[1:], [h, band.coarse] + sizes[1:]
+            if r + band.core < hi - _TOL:
+                cuts, sizes = cuts[:-1] + [r + band.core, hi], sizes + [band.coarse]
     face = occ.WorkPlane().MoveTo(0, 0)
     for x in cuts:
         face = face.LineTo(x, 0)

@@ -113,6 +113,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         > 0, in cohesive-zone lengths l (nominal czm3 case, band of l/8 at the 7 um rim:
         widening the inner part 3 -> 6 l moved the pull-off by 0.02%, the outer part 3 -> 6 l
         by 0.08%).
+    ``rim_band_core = 0.0``
+        >= 0, in rim fillet radii; 0 = the whole band has the fillet's size. If > 0 and the
+        fillet is smaller than l: the size rim_fillet / n only within rim_band_core x
+        rim_fillet of the rim on both sides, l / n in the rest of the band (resolving a small
+        fillet without fillet-sized elements across the whole band).
     ``interface_order = 0``
         Integer >= 0: order k of the interface quadrature whose points carry the damage
         history (k + 1 points per segment, NGSolve's rule of degree 2k on triangles); 0 =
@@ -539,19 +544,25 @@ class MeshConfig(_Section):
     rim_band_elements: float = field(default=0.0, metadata=_at_least(0))
     rim_band_inner: float = field(default=3.0, metadata=_above(0))
     rim_band_outer: float = field(default=6.0, metadata=_above(0))
+    rim_band_core: float = field(default=0.0, metadata=_at_least(0))
 
     def rim_band(self, geometry: GeometryConfig, material: MaterialConfig,
-                 cohesive: CohesiveConfig) -> tuple[float, float, float] | None:
-        """(inner, outer, size) of the rim band in mm, or None without one
-        (``rim_band_elements`` = 0): size = min(rim_fillet, l) / rim_band_elements (l alone for
+                 cohesive: CohesiveConfig) -> tuple[float, float, float, float, float] | None:
+        """(inner, outer, size, core, coarse) of the rim band in mm, or None without one
+        (``rim_band_elements`` = n = 0): size = min(rim_fillet, l) / n at the rim (l alone for
         a sharp rim), from rim_band_inner x l inside the rim to rim_band_outer x l outside,
-        with the cohesive-zone length l = E* w / sigma^2."""
-        if self.rim_band_elements <= 0:
+        with the cohesive-zone length l = E* w / sigma^2; with a core (rim_band_core > 0 and
+        0 < rim_fillet < l) that size holds within core = rim_band_core x rim_fillet of the
+        rim, and coarse = l / n in the rest of the band (core = 0: coarse = size)."""
+        n = self.rim_band_elements
+        if n <= 0:
             return None
         length = cohesive.cohesive_zone_length(material.E_star)
-        scale = min(geometry.rim_fillet, length) if geometry.rim_fillet > 0 else length
-        return (self.rim_band_inner * length, self.rim_band_outer * length,
-                scale / self.rim_band_elements)
+        rho = geometry.rim_fillet
+        scale = min(rho, length) if rho > 0 else length
+        core = self.rim_band_core * rho if self.rim_band_core > 0 and 0 < rho < length else 0.0
+        return (self.rim_band_inner * length, self.rim_band_outer * length, scale / n,
+                core, length / n if core > 0 else scale / n)
 
     def rim_size(
         self, geometry: GeometryConfig, material: MaterialConfig, cohesive: CohesiveConfig
@@ -662,10 +673,10 @@ class Config:
                               f"\"axisym\"), got {self.geometry.model} / {self.geometry.cell}")
         band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
         h = self.mesh.rim_size(self.geometry, self.material, self.cohesive)
-        if band is not None and band[2] > h:
-            raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[2]:.4g} mm, "
+        if band is not None and band[4] > h:
+            raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[4]:.4g} mm, "
                               f"coarser than the rim size {h:.4g} mm; raise it above "
-                              f"{self.mesh.rim_band_elements * band[2] / h:.3g}")
+                              f"{self.mesh.rim_band_elements * band[4] / h:.3g}")
         if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
             raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
                               "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")

@@ -375,6 +375,7 @@ INVALID = [
     ({"geometry": {"cell": "axisym"}, "mesh": {"rim_band_elements": 0.5}}, "mesh.rim_band_elements",
      "coarser than the rim size"),
     ({"mesh": {"rim_band_inner": 0}}, "mesh.rim_band_inner", "> 0"),
+    ({"mesh": {"rim_band_core": -1}}, "mesh.rim_band_core", ">= 0"),
     ({"cohesive": {"viscosity": -1}}, "cohesive.viscosity", ">= 0 N s/mm^3"),
     ({"solver": {"newmark_gamma": 0.4}}, "solver.newmark_gamma", ">= 0.5"),
     ({"solver": {"newmark_gamma": 1.5}}, "solver.newmark_gamma", "[0.5, 1]"),
@@ -471,3 +472,20 @@ def test_config_error() -> None:
     assert str(error) == "geometry.cell: unknown cell 'x'"
     copy = pickle.loads(pickle.dumps(error))
     assert (copy.key, copy.message, str(copy)) == (error.key, error.message, str(error))
+
+
+def test_rim_band_core_sizes():
+    """The band's element is min(fillet, l) / n at the rim; with a core (rim_band_core = 3) a
+    small fillet's size holds within 3 fillet radii of the rim and l / n beyond; a sharp rim
+    or a fillet of at least l has no core (l = E* w / sigma^2 = 0.008876 mm for czm3)."""
+    def band(fillet, core):
+        c = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
+                               "mesh.rim_band_elements=4", f"mesh.rim_band_core={core}"])
+        return c.mesh.rim_band(c.geometry, c.material, c.cohesive)
+    l = 0.020 * 3.0e-4 / 0.026**2  # E* w / sigma^2, mm
+    inner, outer, size, core, coarse = band(0.0005, 3.0)
+    assert (inner, outer) == pytest.approx((3 * l, 6 * l), rel=1e-3)
+    assert (size, core, coarse) == pytest.approx((0.000125, 0.0015, l / 4), rel=1e-3)
+    assert band(0.0005, 0.0)[2:] == pytest.approx((0.000125, 0.0, 0.000125))
+    assert band(0.0, 3.0)[2:] == pytest.approx((l / 4, 0.0, l / 4), rel=1e-3)
+    assert band(0.010, 3.0)[2:] == pytest.approx((l / 4, 0.0, l / 4), rel=1e-3)

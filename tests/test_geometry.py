@@ -235,8 +235,35 @@ def test_axisym_rim_band_sizes():
     assert len(lengths["band"]) >= (band.inner + band.outer) / band.size * 0.9
 
 
+def test_axisym_rim_band_core_sizes():
+    """A band of 2.2 um (l / 4) from r - 0.027 to r + 0.053 mm with a core of 0.125 um within
+    1.5 um of the rim (a 0.5 um fillet, 3 radii, n = 4): the segments inside the core are
+    0.125 um long (within 10%), those in the band beyond 3 um from the rim about 2.2 um, and
+    the whole bottom edge takes about 3 times fewer segments than the uniform band would
+    (measured 525 elements in all against 9954, for which Netgen's surface mesher fails)."""
+    r, h = 0.07, 0.007
+    band = RimBand(inner=0.027, outer=0.053, size=0.000125, core=0.0015, coarse=0.0022)
+    mesh = ng.Mesh(lattice_cell("axisym", r, 0.396, 0.6, h, band=band).generate_mesh())
+    lengths = {"core": [], "band": []}
+    for el in mesh.Elements(ng.BND):
+        if el.mat not in contract.LATTICE_INTERFACE:
+            continue
+        x = sorted(mesh[v].point[0] for v in el.vertices)
+        if r - band.core - 1e-9 < x[0] and x[1] < r + band.core + 1e-9:
+            lengths["core"].append(x[1] - x[0])
+        elif (x[1] < r - 2 * band.core or x[0] > r + 2 * band.core) and (
+                r - band.inner + 1e-9 < x[0] and x[1] < r + band.outer - 1e-9):
+            lengths["band"].append(x[1] - x[0])
+    assert np.mean(lengths["core"]) == pytest.approx(band.size, rel=0.1)
+    assert len(lengths["core"]) >= 2 * band.core / band.size * 0.9
+    assert np.mean(lengths["band"]) == pytest.approx(band.coarse, rel=0.15)
+    assert np.max(lengths["band"]) < 1.3 * band.coarse
+
+
 @pytest.mark.parametrize("kwargs", [dict(inner=0.0, outer=0.01, size=0.001),
-                                    dict(inner=0.01, outer=0.01, size=0.01)])
+                                    dict(inner=0.01, outer=0.01, size=0.01),
+                                    dict(inner=0.01, outer=0.01, size=0.001, core=0.002, coarse=0.0005),
+                                    dict(inner=0.01, outer=0.01, size=0.001, core=-1.0, coarse=0.002)])
 def test_rim_band_rejects_bad_input(kwargs):
     with pytest.raises(ValueError, match="band"):
         lattice_cell("axisym", 0.07, 0.396, 0.6, 0.007, band=RimBand(**kwargs))

@@ -35,12 +35,13 @@ def reference(name: str) -> dict:
     return json.loads(REFERENCES.read_text())[name]
 
 
-def run(fillet: float, n: float, folder: pathlib.Path) -> dict:
+def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0) -> dict:
     config = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
-                                f"mesh.rim_band_elements={n}", "solver.threads=1",
-                                "output.snapshot_every=0"])
+                                f"mesh.rim_band_elements={n}", f"mesh.rim_band_core={core}",
+                                "solver.threads=1", "output.snapshot_every=0"])
     t0 = time.perf_counter()
-    sim = simulate(config, str(folder / f"fillet{1e3 * fillet:g}um-n{n:g}.h5"))
+    tag = f"-core{core:g}" if core > 0 else ""
+    sim = simulate(config, str(folder / f"fillet{1e3 * fillet:g}um-n{n:g}{tag}.h5"))
     r = sim.result
     return {"fillet": fillet, "n": n, "band_size": config.mesh.rim_band(
                 config.geometry, config.material, config.cohesive)[2],
@@ -67,12 +68,14 @@ def main(argv=None) -> dict:
     parser.add_argument("--fast", action="store_true", help="7 um fillet, n = 1 and 2 (CI)")
     parser.add_argument("--fillets", default="0.007,0.0035,0", help="rim fillet radii, mm")
     parser.add_argument("--levels", default="1,2,4,8", help="rim band elements n, ratio 2")
+    parser.add_argument("--core", type=float, default=0.0,
+                        help="mesh.rim_band_core: fillet-sized elements only within core x fillet of the rim")
     args = parser.parse_args(argv)
     fillets = [0.007] if args.fast else [float(x) for x in args.fillets.split(",")]
     levels = [1.0, 2.0] if args.fast else [float(x) for x in args.levels.split(",")]
     folder = OUT / ("rim_band-fast" if args.fast else "rim_band")
     folder.mkdir(parents=True, exist_ok=True)
-    rows = [run(f, n, folder) for f in fillets for n in levels]
+    rows = [run(f, n, folder, args.core) for f in fillets for n in levels]
     lines = ["| rim fillet (um) | n | band element (um) | DOFs | pull-off (mN) | change | ended | wall s |",
              "|---|---|---|---|---|---|---|---|"]
     families = {}
