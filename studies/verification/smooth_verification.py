@@ -22,7 +22,6 @@ cohesive zone, no 3D run.
 from __future__ import annotations
 
 import argparse
-import math
 import pathlib
 import time
 
