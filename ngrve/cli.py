@@ -44,6 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--profile", action="store_true",
                        help="print where the time went: seconds by phase and kind of work "
                             "(also stored in the history file, group profile/)")
+    p_run.add_argument("--error-estimate", action="store_true",
+                       help="run the case again one mesh level coarser (twice the rim element) and "
+                            "report |F_h - F_2h| as the mesh error estimate (stored in the history's "
+                            "summary; the coarse history goes to OUT-coarse.h5)")
     p_run.add_argument("--resume", metavar="OUT.h5", help="continue the unfinished run of OUT.h5 "
                        "(its OUT.h5.part file) from its last snapshot; takes no config")
 
@@ -141,6 +145,10 @@ def cmd_run(args, out=sys.stdout) -> int:
         config = None
     else:
         config = _load(args)
+        if args.error_estimate:
+            from .estimate import coarser
+
+            coarser(config)  # a coarser level that is no valid mesh is refused before any work
     progress = _progress_bar(out)
     try:
         step = progress.update if progress else None
@@ -167,10 +175,34 @@ def cmd_run(args, out=sys.stdout) -> int:
         ("wall time", f"{sim.wall_seconds:.2f} s (set-up {sim.setup_seconds:.2f} s)"),
         ("history", sim.output or "(none)"),
     ]
+    if args.error_estimate:
+        rows += _error_estimate_rows(sim, out)
     _print_rows(rows, out)
     if args.profile:
         print(profile_table(r.profile, sim.setup_seconds), file=out)
     return 0 if r.completed else 1
+
+
+def _error_estimate_rows(sim, out) -> list[tuple[str, str]]:
+    """Run the coarser level of ``sim`` (:mod:`ngrve.estimate`), store the estimate with the
+    history, and return its rows."""
+    from .estimate import estimate_error
+    from .io.history import add_summary
+
+    progress = _progress_bar(out)
+    try:
+        est = estimate_error(sim.config, sim.result.pull_off_force, sim.output,
+                             callback=progress.update if progress else None)
+    finally:
+        if progress:
+            progress.close()
+    if sim.output:
+        add_summary(sim.output, est.summary())
+    ended = "" if est.coarse_completed else "  (the coarse run did not separate)"
+    return [("coarse pull-off", f"{est.coarse_pull_off_force:.6g} N  ({est.changed} halved){ended}"),
+            ("mesh error estimate", f"{est.estimate:.3g} N  ({100 * est.relative:.2f}%, |F_h - F_2h|: "
+                                    "an indicator, not a bound, before the asymptotic range)"),
+            ("coarse history", est.coarse_output or "(none)")]
 
 
 def profile_table(profile: dict, setup: float) -> str:

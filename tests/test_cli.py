@@ -71,3 +71,36 @@ def test_help_lists_commands():
     result = ngrve("--help")
     assert result.returncode == 0
     assert "mesh" in result.stdout and "run" in result.stdout
+
+
+def test_error_estimate_refuses_a_coarser_level_that_is_no_mesh(tmp_path):
+    """A rim band of n = 1 halved (n = 0.5) would be coarser than the rim size: refused in one
+    line naming --error-estimate, before any meshing."""
+    out = tmp_path / "out.h5"
+    result = ngrve("run", "--error-estimate", "--set", "geometry.cell=axisym", "--set",
+                   "mesh.rim_band_elements=1", "-o", str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ngrve: error: --error-estimate"), result.stderr
+    assert "mesh.rim_band_elements = 0.5" in lines[0]
+    assert result.stdout == "" and not out.exists()
+
+
+def test_error_estimate_runs_the_coarser_level(tmp_path):
+    """Axisymmetric nominal cell at 6 el/r (about 15 s with its 3 el/r partner): the coarse run
+    has half the elements along the radius, its history lies beside the run's, and the run's
+    summary holds |F_6 - F_3| and the coarse pull-off, which is the coarse file's own."""
+    from ngrve.io.results import open_history
+
+    out = tmp_path / "fine.h5"
+    result = ngrve("run", "--error-estimate", "--set", "geometry.cell=axisym", "--set",
+                   "mesh.elements_per_radius=6", "--set", "solver.threads=1", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "mesh error estimate" in result.stdout
+    fine, coarse = open_history(out), open_history(tmp_path / "fine-coarse.h5")
+    assert coarse.complete and coarse.config.mesh.elements_per_radius == 3
+    s = fine.summary
+    assert s["coarse_pull_off_force"] == coarse.pull_off_force
+    assert s["mesh_error_estimate"] == abs(fine.pull_off_force - coarse.pull_off_force)
+    assert s["mesh_error_estimate_level"] == "mesh.elements_per_radius"
+    assert 0 < s["mesh_error_estimate"] < 0.1 * fine.pull_off_force

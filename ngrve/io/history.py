@@ -15,7 +15,10 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
 - ``summary/``: scalar datasets of the run result (``pull_off_force`` N, ``pull_off_displacement``
   mm, ``apparent_pull_off_stress`` MPa for lattice cells, ``max_compression_force`` N,
   ``separation_displacement`` mm, counts and wall times) and the ``reason`` the run ended.
-  Written when the run returns (also when it stops without separating).
+  Written when the run returns (also when it stops without separating). ``ngrve run
+  --error-estimate`` adds ``mesh_error_estimate`` (N, :mod:`ngrve.estimate`),
+  ``coarse_pull_off_force`` (N), ``mesh_error_estimate_level`` (the key halved) and
+  ``coarse_completed``.
 - ``profile/PHASE/KIND``: where the wall time went (s), by phase (compress, retract, follow,
   jump) and kind of work (assemble, factor, solve, residual, constraint, interface, other,
   total), with the ``tries`` and ``accepted`` steps of each phase. Written when the run returns.
@@ -82,7 +85,8 @@ UNITS = {
     "steps": "1", "rejected_steps": "1", "completed": "1", "reason": "",
     "solution": "mm (displacement components), MPa (pressure)", "max_opening": "mm",
     "bonded": "1", "separation_at_last_step": "mm", "grip_displacement": "mm",
-    "vertices": "mm",
+    "vertices": "mm", "mesh_error_estimate": "N", "coarse_pull_off_force": "N",
+    "mesh_error_estimate_level": "", "coarse_completed": "1",
 }
 
 
@@ -369,6 +373,22 @@ class HistoryWriter:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def add_summary(path: str | os.PathLike, values: dict) -> None:
+    """Add scalar ``values`` to the ``summary/`` group of the finished history ``path`` (figures
+    computed after the run, such as a mesh error estimate)."""
+    try:
+        with h5py.File(path, "a") as f:
+            group = f.require_group("summary")
+            for key, value in values.items():
+                if key in group:
+                    del group[key]
+                ds = group.create_dataset(key, data=value)
+                if key in UNITS:
+                    ds.attrs["units"] = UNITS[key]
+    except OSError as exc:
+        raise NgrveError(f"{path}: cannot add to the summary ({_why(exc)})") from None
 
 
 def _why(exc: OSError) -> str:
