@@ -233,3 +233,20 @@ def test_jkr_sphere_peak_tension():
                "loading.indentation=1.1", "loading.preload=0", "loading.max_step=0.02",
                "mesh.elements_per_radius=2.5")
     assert sim.result.pull_off_force == pytest.approx(1.5 * math.pi * W * 30, rel=0.05)
+
+
+@pytest.mark.slow
+def test_steps_collapsing_before_the_peak_do_not_cut_the_rise():
+    """Nominal axisymmetric cell, 2 um fillet, rim band n = 16 with a core (0.125 um at the
+    rim, 7837 DOFs, about 140 s): path-following collapses at d = 0.04555 mm while the force is
+    still rising (0.19702 mN). A jump straight to the stress-free substrate recorded that as
+    the pull-off, 0.58% below the n = 8 run (0.19816 mN, whose peak is at d = 0.0462). The jump
+    now relaxes to the nearest equilibrium first, lands on the rising path (0.19784 mN at d =
+    0.04605) and goes on: the pull-off is within 0.25% of the n = 8 run (measured -0.16%)."""
+    sim = _run("geometry.cell=axisym", "geometry.rim_fillet=0.002", "mesh.rim_band_elements=16",
+               "mesh.rim_band_core=3", "solver.threads=1")
+    assert sim.result.completed
+    assert sim.result.pull_off_force == pytest.approx(0.19816e-3, rel=0.0025)
+    forces = [r.force for r in sim.result.history]
+    k = int(np.argmax(forces))
+    assert forces[k + 1] < forces[k]  # the recorded peak is followed by a falling force

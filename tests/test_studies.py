@@ -273,6 +273,19 @@ def test_rim_band_fast():
     assert abs(fine["pull_off_force"] / ref - 1) < 0.01
 
 
+def test_rim_band_core_fast(tmp_path):
+    """The 3.5 um fillet with a fillet-scale core (n = 4, 2316 DOFs, about 20 s) against its
+    stored converged value (core band n = 8; the uniform band's n = 4 and 8 agree within
+    0.05%): within 0.1% (measured 0.07% below), and the core halves the uniform band's DOFs
+    (4192 at n = 4)."""
+    study = _load("rim_band")
+    stored = study.reference("axisym_nominal_fillets")["rows"]["3.5"]
+    row = study.run(0.0035, 4, tmp_path, core=3.0)
+    assert row["finished"]
+    assert 1e3 * row["pull_off_force"] == pytest.approx(stored["value"], rel=1e-3)
+    assert row["dofs"] < 0.6 * 4192
+
+
 def test_make_report_collects(tmp_path):
     """The report assembles every study's section from studies/out/ (as the fast tests above
     left it) with the paper's statements, copies the figures it shows, and refuses an unknown

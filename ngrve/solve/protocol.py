@@ -457,9 +457,15 @@ class Protocol:
         self.st.rejected += 1
 
     def _start_jump(self) -> None:
+        """Jump from the last accepted state. Where its force is the largest so far (the path
+        still rising: steps collapsed before the peak), the nearest equilibrium (relaxation)
+        is tried before the stress-free substrate, which would skip the rest of the rise."""
         st = self.st
         st.step = self.max_step * JUMP_STEP
-        st.jump_attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step)
+        attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step)
+        if st.force > 0 and st.force >= st.peak_f and attempts[0] == "free":
+            attempts = attempts[1:] + attempts[:1]
+        st.jump_attempts = attempts
 
     def _collapsed(self, result) -> None:
         """Displacement steps have collapsed below min_step: jump (retract), or stop."""
