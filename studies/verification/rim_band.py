@@ -9,8 +9,11 @@ h = r / 10 elsewhere on the pillar top: the refinement where the crack front run
 peak and where the substrate wraps the rim, not everywhere. The levels grow by 2, so that
 successive differences give an observed order p = log2(d1 / d2) and, where they are
 monotone with p >= 1, a Richardson estimate F_h - d / (2^p - 1) with the last difference as
-its error bar. ``--fast`` (CI): the default 7 um fillet at n = 1 and 2, checked against the
-finest band run stored in studies/data/references.json.
+its error bar. ``--core C`` (``mesh.rim_band_core``) keeps the fillet's size only within C
+fillet radii of the rim and l / n in the rest of the band, so that small fillets are affordable
+(the fillet table in studies/data/references.json, ``axisym_nominal_fillets``, was measured
+with ``--core 3`` at n = 4 and 8). ``--fast`` (CI): the default 7 um fillet at n = 1 and 2,
+checked against the finest band run stored in studies/data/references.json.
 
 Writes studies/out/rim_band.md and rim_band.json.
 """
