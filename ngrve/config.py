@@ -64,9 +64,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         N/mm^3, > 0: initial stiffness K; the bilinear law needs delta0 = sigma/K below
         deltaf = 2 w / sigma, that is K > sigma^2 / (2 w).
     ``activation = "contact"``
-        ``"contact"`` (a point bonds when its gap first closes) | ``"always"`` (the potential
-        acts wherever the gap is inside the cohesive range) | ``"none"`` (frictionless contact
-        without adhesion, e.g. for Hertz).
+        ``"contact"`` (a point bonds when its gap first closes) | ``"footprint"`` (the points
+        touching at first contact bond then, the flat pillar tops of a lattice cell, and no
+        others: where the substrate wraps the rim later it is in frictionless contact only) |
+        ``"always"`` (the potential acts wherever the gap is inside the cohesive range) |
+        ``"none"`` (frictionless contact without adhesion, e.g. for Hertz).
     ``smoothing = 0.05``
         Dimensionless, 0 <= smoothing < 0.5: fraction of delta0 over which the kinks of the
         bilinear law are rounded.
@@ -238,7 +240,7 @@ ProbeSymmetry = Literal["axisym", "quarter"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential"]
-Activation = Literal["contact", "always", "none"]
+Activation = Literal["contact", "footprint", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening", "riks"]
 LineSearch = Literal["backtracking", "none"]
@@ -677,6 +679,10 @@ class Config:
             raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[4]:.4g} mm, "
                               f"coarser than the rim size {h:.4g} mm; raise it above "
                               f"{self.mesh.rim_band_elements * band[4] / h:.3g}")
+        if self.cohesive.activation == "footprint" and self.geometry.model != "lattice":
+            raise ConfigError("cohesive.activation", "\"footprint\" (the pillar tops touching at "
+                              "first contact) needs geometry.model = \"lattice\" (allowed for the "
+                              "probe: contact, always, none)")
         if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
             raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
                               "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")

@@ -62,3 +62,23 @@ def test_the_state_is_kept_for_the_next_step(translated):
     h = problem.interface.history
     assert np.max(np.abs(h.x_last[1].vec.FV().NumPy() - (before["z"] - STEP))) < 1e-12
     assert np.max(np.abs(h.g_last.vec.FV().NumPy() - problem.interface.gap_values())) == 0.0
+
+
+def test_footprint_bonds_the_pillar_tops_only():
+    """``cohesive.activation = "footprint"``: the points touching at first contact (the flat
+    pillar top, r <= r_p - rim fillet, gap 0) bond then; the same 0.08 mm translation closes the
+    gaps over the backing, and none of them bonds (contact activation bonds them, above)."""
+    config = load_config(None, ["geometry.cell=axisym", "mesh.elements_per_radius=4",
+                                "solver.threads=1", "cohesive.activation=footprint"])
+    problem = AdhesionProblem(config, build_mesh(config))
+    h = problem.interface.history
+    r = h.x_last[0].vec.FV().NumPy().copy()
+    gap = h.g_last.vec.FV().NumPy().copy()
+    bonded = h.b.vec.FV().NumPy().copy()
+    flat = config.geometry.pillar_radius - config.geometry.rim_fillet
+    assert np.array_equal(bonded == 1, gap <= 1e-12)
+    assert np.all(bonded[r < flat - 1e-9] == 1) and np.all(bonded[r > flat + 1e-9] == 0)
+    problem.field.gfu.components[1].Set(-STEP)
+    problem.commit()
+    assert np.array_equal(h.b.vec.FV().NumPy(), bonded)
+    assert np.all(problem.interface.gap_values()[r > config.geometry.pillar_radius] < 0)

@@ -134,7 +134,8 @@ class Interface:
     """Kinematics, potential and history of the interface of one problem.
 
     ``surface`` is the rigid surface (:func:`ngrve.physics.surfaces.rigid_surface`), ``law`` the
-    cohesive law, ``activation`` one of "contact", "always", "none", ``penalty`` the contact
+    cohesive law, ``activation`` one of "contact", "footprint", "always", "none" (footprint:
+    the points touching at first contact bond then, no others later), ``penalty`` the contact
     stiffness K_c (N/mm^3), ``shear_ratio`` beta, ``region`` the interface boundary, ``order``
     the element order (``rule_order``: the quadrature order of the history, default
     :func:`interface_rule_order`).
@@ -219,7 +220,7 @@ class Interface:
         if self.activation == "always":
             self._bond(np.ones(h.b.vec.size, dtype=bool))
         gap = None
-        if self.activation == "contact":
+        if self.activation in ("contact", "footprint"):
             gap = self.gap_values()
             self._bond(gap <= CLOSED_GAP)
         h.e_last.Set(self.separation_cf, definedon=self.region)
