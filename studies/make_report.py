@@ -3,7 +3,8 @@
     python studies/make_report.py [--fast] [--collect]
 
 Runs the studies in turn (smooth_verification, rve_verification, validation, parametric with
-czm3/czm4 under both spacing readings, thickness, speed_accuracy, stability, benchmark_run;
+czm3/czm4 under both spacing readings, thickness, rim_band (the fillet table), speed_accuracy,
+stability, benchmark_run;
 ``--fast``: their fast modes; ``--only a,b``: those studies, the others' outputs collected as
 they are), then writes studies/REPORT.md: what the paper states next to what each study
 measured, with the tables the studies wrote under studies/out/ and their figures copied to
@@ -44,6 +45,10 @@ STUDIES = [
      "reading nor the substrate thickness: both readings are run here (the pitch reading cannot "
      "place s = 0.128 mm), and the thickness study below shows its influence."),
     ("thickness", [], "Substrate thickness (not stated in the paper)", ""),
+    ("rim_band", ["--fillets", "0.008,0.007,0.005,0.0035,0.002,0.001,0.0005", "--levels", "4,8",
+                  "--core", "3"], "Rim fillet and converged pull-off (not in the paper)",
+     "The paper models a sharp rim at about 6, 8 and 10 elements along the radius and reports "
+     "the mean and spread over those meshes, not a converged value."),
     ("speed_accuracy", [], "Speed against accuracy", ""),
     ("stability", [], "Where the solution methods fail",
      "The paper used dynamic implicit steps 'because of convergence difficulties during separation' "

@@ -38,6 +38,28 @@ def reference(name: str) -> dict:
     return json.loads(REFERENCES.read_text())[name]
 
 
+def stored_lines() -> str:
+    """The stored references of studies/data/references.json that this study measured, as
+    report lines (value, error bar, how)."""
+    refs = json.loads(REFERENCES.read_text())
+    lines = ["Stored references (studies/data/references.json):", ""]
+    band = refs.get("axisym_nominal_rim_band")
+    if band:
+        lines.append(f"- default 7 um rim, converged: {1e3 * band['pull_off_force']:.5f} mN "
+                     f"± {1e3 * band['error_bar']:.5f} ({band['config']}). {band['note']}")
+    fillets = refs.get("axisym_nominal_fillets")
+    if fillets:
+        for f, row in fillets["rows"].items():
+            value = (f"{row['value']:.5f} ± {row['error_bar']:.5f} mN" if row.get("value") is not None
+                     else "no converged value")
+            lines.append(f"- fillet {f} um: {value}" + (f" ({row['note']})" if row.get("note") else ""))
+        lines.append(f"- {fillets['note']}")
+    for key in ("modelling_choices",):
+        if key in refs:
+            lines += [f"- {row}" for row in refs[key]["rows"]]
+    return "\n".join(lines)
+
+
 def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0) -> dict:
     config = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
                                 f"mesh.rim_band_elements={n}", f"mesh.rim_band_core={core}",
@@ -99,11 +121,14 @@ def main(argv=None) -> dict:
         est = (f"{1e3 * e['estimate']:.5f}" if math.isfinite(e["estimate"])
                else f"none ({why[e['monotone']]})")
         summary.append(f"| {1e3 * f:g} | {e['order']:.2f} | {est} | {1e3 * e['error']:.5f} |")
-    text = "\n".join(lines) + "\n\n" + "\n".join(summary)
+    text = "\n".join(lines) + "\n\n" + "\n".join(summary) + "\n\n" + stored_lines()
     print(text)
+    band = ("band of min(fillet, l) / n from 3 l inside to 6 l outside the rim"
+            + (f", the fillet's size only within {args.core:g} fillets of the rim (l / n beyond)"
+               if args.core > 0 else ""))
     (OUT / ("rim_band-fast.md" if args.fast else "rim_band.md")).write_text(
-        "# Rim band convergence\n\nAxisymmetric nominal cell, czm3, band of min(fillet, l) / n from "
-        f"3 l inside to 6 l outside the rim.\n\n{text}\n")
+        f"# Rim band convergence\n\nAxisymmetric nominal cell, czm3, {band}."
+        f"{' Fast mode.' if args.fast else ''}\n\n{text}\n")
     (folder / "rim_band.json").write_text(json.dumps({"rows": rows, "families": {
         str(k): v for k, v in families.items()}}, indent=1))
     return {"rows": rows, "families": families}
