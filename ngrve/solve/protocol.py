@@ -331,6 +331,8 @@ class Protocol:
         # a relaxation jump refuses inverted states itself
         result = (relax(p, self.solver) if jumping and predictor != "free"
                   else self._checked(self.solver.solve()))
+        if jumping and predictor != "free" and result.converged and p.interface.traction_free():
+            result = self._land_free(d_try, result)
         self._count(result)
         if not result.converged:
             self._reject(saved)
@@ -370,6 +372,20 @@ class Protocol:
             grown = st.step * self._growth(result, change)
             st.step = grown if abs(grown) <= self.max_step else math.copysign(self.max_step, grown)
         self._accepted(rec)
+
+    def _land_free(self, d: float, relaxed):
+        """A relaxation that ended with nothing inside the cohesive range (every bond broken)
+        has reached the stress-free substrate up to its tolerance: land on it exactly (the
+        Newton check of that state), keeping the relaxed state if that check fails."""
+        p = self.problem
+        saved = p.save()
+        self.solver.set_grip(d, predictor="free")
+        exact = self._checked(self.solver.solve())
+        if not exact.converged:
+            p.restore(saved)
+            return relaxed
+        return dataclasses.replace(exact, iterations=relaxed.iterations + exact.iterations,
+                                   factorizations=relaxed.factorizations + exact.factorizations)
 
     def _next_after_displacement(self, rec, figures, previous_force: float) -> None:
         """The phase after an accepted displacement step: follow once the retract branch

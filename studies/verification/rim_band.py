@@ -110,8 +110,9 @@ def main(argv=None) -> dict:
         families[f] = extrapolate(forces) if len(forces) == len(family) else extrapolate([])
         previous = None
         for r in family:
-            change = "" if previous is None else f"{1e3 * (r['pull_off_force'] - previous):+.5f}"
-            previous = r["pull_off_force"]
+            change = ("" if previous is None or not r["finished"]
+                      else f"{1e3 * (r['pull_off_force'] - previous):+.5f}")
+            previous = r["pull_off_force"] if r["finished"] else None
             lines.append(f"| {1e3 * f:g} | {r['n']:g} | {1e3 * r['band_size']:.3f} | {r['dofs']} | "
                          f"{1e3 * r['pull_off_force']:.5f} | {change} | {r['reason']} | {r['wall']:.1f} |")
     summary = ["| rim fillet (um) | observed order | Richardson estimate (mN) | error bar (mN) |",
