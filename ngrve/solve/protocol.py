@@ -21,6 +21,10 @@ Phases (:attr:`ProtocolState.stage`), each one kind of step:
   nothing inside the cohesive range, and the energy stored suffices to break every bond left),
   else by pseudo-time relaxation (:mod:`ngrve.solve.relaxation`) from a rigid-translation
   predictor, then from the tangent predictor; if all fail the run stops and says where.
+  Where the force of the last accepted step is the largest so far (steps collapsed on the
+  rising branch, as on fine rim meshes before the peak), the relaxations come first and the
+  stress-free substrate last; a relaxation that ends with nothing inside the cohesive range
+  lands on the stress-free substrate exactly.
   Displacement control jumps too, where its steps collapse below ``min_step`` on the retract
   branch;
 - ``done``: separated, or stopped with a reason.
