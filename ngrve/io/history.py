@@ -342,15 +342,7 @@ class HistoryWriter:
     def finish(self, summary: dict) -> str:
         """Write the summary, mark the file complete and rename it to its final name."""
         def write():
-            group = self.file.require_group("summary")
-            for key, value in summary.items():
-                if isinstance(value, (bool, np.bool_)):
-                    value = int(value)
-                if key in group:
-                    del group[key]
-                ds = group.create_dataset(key, data=value)
-                if key in UNITS:
-                    ds.attrs["units"] = UNITS[key]
+            _write_summary(self.file, summary)
             self.file.attrs["complete"] = 1
             self.file.flush()
             self.file.close()
@@ -375,18 +367,26 @@ class HistoryWriter:
         return False
 
 
+def _write_summary(f, values: dict) -> None:
+    """Scalar datasets in the ``summary/`` group of the open file ``f`` (bools as 0/1, each with
+    its ``units``), replacing any of the same name."""
+    group = f.require_group("summary")
+    for key, value in values.items():
+        if isinstance(value, (bool, np.bool_)):
+            value = int(value)
+        if key in group:
+            del group[key]
+        ds = group.create_dataset(key, data=value)
+        if key in UNITS:
+            ds.attrs["units"] = UNITS[key]
+
+
 def add_summary(path: str | os.PathLike, values: dict) -> None:
     """Add scalar ``values`` to the ``summary/`` group of the finished history ``path`` (figures
     computed after the run, such as a mesh error estimate)."""
     try:
         with h5py.File(path, "a") as f:
-            group = f.require_group("summary")
-            for key, value in values.items():
-                if key in group:
-                    del group[key]
-                ds = group.create_dataset(key, data=value)
-                if key in UNITS:
-                    ds.attrs["units"] = UNITS[key]
+            _write_summary(f, values)
     except OSError as exc:
         raise NgrveError(f"{path}: cannot add to the summary ({_why(exc)})") from None
 

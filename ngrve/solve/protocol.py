@@ -201,14 +201,15 @@ def free_state_reachable(problem, d: float) -> bool:
     return free and problem.law.work * state.bonded_area <= current
 
 
-def jump_attempts(problem, d: float) -> list[str]:
+def jump_attempts(problem, d: float, rising: bool = False) -> list[str]:
     """Predictors tried, in order, to jump to grip displacement d from the current state:
     the stress-free substrate ("free") where a jump to it is possible
     (:func:`free_state_reachable`), then relaxation from a rigid translation, then from the
-    tangent predictor."""
+    tangent predictor. ``rising`` (the current force the largest so far): the stress-free
+    substrate last, after the relaxations, which find the nearest equilibrium."""
     attempts = ["rigid", "tangent"]
     if free_state_reachable(problem, d):
-        attempts.insert(0, "free")
+        attempts.insert(len(attempts) if rising else 0, "free")
     return attempts
 
 
@@ -482,10 +483,8 @@ class Protocol:
         is tried before the stress-free substrate, which would skip the rest of the rise."""
         st = self.st
         st.step = self.max_step * JUMP_STEP
-        attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step)
-        if st.force > 0 and st.force >= st.peak_f and attempts[0] == "free":
-            attempts = attempts[1:] + attempts[:1]
-        st.jump_attempts = attempts
+        st.jump_attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step,
+                                         rising=st.force > 0 and st.force >= st.peak_f)
 
     def _collapsed(self, result) -> None:
         """Displacement steps have collapsed below min_step: jump (retract), or stop."""

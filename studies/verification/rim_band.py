@@ -54,9 +54,8 @@ def stored_lines() -> str:
                      else "no converged value")
             lines.append(f"- fillet {f} um: {value}" + (f" ({row['note']})" if row.get("note") else ""))
         lines.append(f"- {fillets['note']}")
-    for key in ("modelling_choices",):
-        if key in refs:
-            lines += [f"- {row}" for row in refs[key]["rows"]]
+    if "modelling_choices" in refs:
+        lines += [f"- {row}" for row in refs["modelling_choices"]["rows"]]
     return "\n".join(lines)
 
 
