@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Collection
 from urllib.parse import urlsplit
 
+from . import runtime
 from .config import Config, ConfigError, _read_toml
 
 if TYPE_CHECKING:
@@ -231,7 +232,7 @@ def sweep(study: str | os.PathLike, folder: str | os.PathLike, workers: int | No
             raise ConfigError("only", f"no case {min(unknown)} in the study (cases 1 to {len(every)})")
     rows = [_listed(c) for c in every if only is not None and c.number not in only]
     selected = [c for c in every if only is None or c.number in only]
-    cores = os.cpu_count() or 1
+    cores = runtime.cores()
     threads = Config.from_toml(every[0].config_toml).solver.threads
     if workers is None:
         workers = _default_workers(threads, max(1, len(selected)), cores)
@@ -315,7 +316,7 @@ def dask_client(spec: str, workers: int | None = None, threads: int = 1, memory:
     cluster = None
     try:
         if spec == "local":
-            cores = os.cpu_count() or 1
+            cores = runtime.cores()
             workers = workers or _default_workers(threads, cores, cores)
             if threads and workers * threads > cores:
                 log.warning("%d Dask workers x %d NGSolve threads exceed the %d cores",

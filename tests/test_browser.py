@@ -18,6 +18,9 @@ from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 from ngrve.viz import find_browser, screenshot, write_scene
 
+# on one test worker, in file order: its screenshots share one run, a module fixture (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("browser")
+
 BROWSER = find_browser()
 if BROWSER is None and not os.environ.get("NGRVE_REQUIRE_BROWSER"):
     pytest.skip("no Chromium on this machine", allow_module_level=True)

@@ -24,6 +24,9 @@ from ngrve.solve.protocol import StepRecord
 from ngrve.io.results import HistoryFileError, open_history
 from ngrve.simulate import simulate
 
+# on one test worker, in file order: its tests share one run, a module fixture (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("io_history")
+
 # one thread: assembly sums in a fixed order, so a resumed run retraces the uninterrupted one
 # (with two, round-off differences can send the serrated detachment path along another branch,
 # which moves the pull-off of this coarse mesh by up to 0.3%)

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import pytest
 
+# on one test worker, in file order: its tests share the executed notebooks, a module fixture (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("notebooks")
+
 jupytext = pytest.importorskip("jupytext")
 nbclient = pytest.importorskip("nbclient")
 

@@ -104,10 +104,14 @@ def cell_forces():
     return _forces_of_cells("mesh.elements_per_radius=5")
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("cells")  # one worker computes the module fixture
 @pytest.mark.parametrize("cell", ["triangle", "periodic"])
 def test_symmetry_cells_agree(cell_forces, cell):
     """Wedge (1/12), triangle (1/2) and periodic (1) cells: same force per pillar within 1% in
-    tension after a compression cycle (their meshes differ, so not to round-off). The
+    tension after a compression cycle (their meshes differ, so not to round-off). About 5 min
+    on one core (the three runs of the fixture): slow; the cells' equivalence is the default
+    suite's test_symmetry_cells_alike_agree, their pull-off test_symmetry_cells_pull_off. The
     compression states are not compared here: at 5 elements along the radius the contact on the
     rounded rim (fillet 7 um, half an element) is resolved differently by each mesh (periodic vs
     wedge: 1.3% at 4 um indentation); the pull-off comparison is the slow test below."""

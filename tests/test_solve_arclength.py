@@ -25,6 +25,9 @@ from ngrve.meshing import column_model
 from ngrve.solve.protocol import run_protocol
 from ngrve.runtime import task_manager
 
+# on one test worker, in file order: its tests share the path-following runs, a module fixture (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("solve_arclength")
+
 A, L, MU = 1.0, 10.0, 0.005
 SIGMA, K, W = 1e-3, 1.0, 1e-4
 DELTA0, DELTAF = SIGMA / K, 2 * W / SIGMA

@@ -6,6 +6,9 @@ import pathlib
 import numpy as np
 import pytest
 
+# on one test worker, in file order: the report test reads what the study tests wrote to studies/out/ (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("studies")
+
 STUDIES = pathlib.Path(__file__).parent.parent / "studies"
 
 
@@ -102,6 +105,7 @@ def test_stability_fast():
             assert r["pull_off_force"] == pytest.approx(ref, rel=0.015), method
 
 
+@pytest.mark.xdist_group("parametric")  # the longest test: not queued behind the other studies
 def test_parametric_fast():
     """Table 2 on the wedge at 4 el/r (gap reading, czm3): all nine separate; configuration 7
     (s = 0.512, h/2r = 0.25) alone touches the backing layer and has the highest pull-off and
@@ -328,3 +332,4 @@ def test_make_report_keeps_sections_of_studies_not_run(tmp_path, monkeypatch):
         head = text.split("\n\n")[1]
         assert head.startswith("Generated 2026-01-02 by `x`; total 45.7 min (a 1 s); re-assembled ")
         assert head.count("re-assembled") == 1 and "--collect" in head
+
