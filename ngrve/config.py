@@ -55,7 +55,10 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``stiffness``; a table may repeat them only with the preset's values (so a stored
         resolved config reloads). To give your own values, set ``preset = "none"``.
     ``law = "bilinear"``
-        ``"bilinear"`` | ``"exponential"``.
+        ``"bilinear"`` | ``"exponential"`` | ``"tabulated"`` (piecewise linear through
+        ``table_opening`` and ``table_traction``; with ``preset = "none"``, and its work,
+        strength and stiffness are the table's: a homogenised law of a pillared surface,
+        :mod:`ngrve.upscale`).
     ``work = 3.0e-4``
         N/mm, > 0: work of adhesion w.
     ``strength = 0.026``
@@ -79,6 +82,13 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
         damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
         Unbonded contact is always frictionless.
+    ``table_opening = []``, ``table_traction = []``
+        mm and MPa, law = "tabulated" only: e_0 = 0 < e_1 < ... < e_n and T_0 = 0, T_i >= 0,
+        T_n = 0, at least three points; the traction is zero beyond e_n.
+    ``table_penetration = []``, ``table_pressure = []``
+        mm and MPa, law = "tabulated" only, optional (empty: the contact penalty): a compliant
+        contact, pressure p_j at penetration x_j (0 < x_1 < ..., p_j > 0 rising), through
+        (0, 0) and continued with its last slope.
     ``viscosity = 0.0``
         N s/mm^3, >= 0: Gao-Bower viscous regularisation of the interface, a normal traction
         eta dg/dt added on bonded points in the cohesive range (g the opening, time from the grip
@@ -239,7 +249,7 @@ SpacingIs = Literal["gap", "pitch"]
 ProbeSymmetry = Literal["axisym", "quarter"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
-Law = Literal["bilinear", "exponential"]
+Law = Literal["bilinear", "exponential", "tabulated"]
 Activation = Literal["contact", "footprint", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening", "riks"]
@@ -316,6 +326,16 @@ def _coerce(key: str, spec: Field[Any], value: object) -> Any:
             raise ConfigError(key, f"must be a string, got {value!r}")
         return value
     bounds: _Bounds = spec.metadata["bounds"]
+    if get_origin(kind) is tuple:  # tuple[float, ...]: a list of numbers, each in the bounds
+        if isinstance(value, str) or not isinstance(value, Sequence):
+            raise ConfigError(key, f"must be a list of numbers {bounds}, got {value!r}")
+        items = []
+        for item in value:
+            if (isinstance(item, bool) or not isinstance(item, int | float)
+                    or not math.isfinite(item) or not bounds.admits(float(item))):
+                raise ConfigError(key, f"must be a list of numbers {bounds}, got {list(value)!r}")
+            items.append(float(item))
+        return tuple(items)
     number: float | int
     if kind is float:
         if (
@@ -484,6 +504,10 @@ class CohesiveConfig(_Section, BilinearOpenings):
     contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     shear_ratio: float = field(default=1.0, metadata=_at_least(0))
     viscosity: float = field(default=0.0, metadata=_at_least(0, "N s/mm^3"))
+    table_opening: tuple[float, ...] = field(default=(), metadata=_at_least(0, "mm"))
+    table_traction: tuple[float, ...] = field(default=(), metadata=_at_least(0, "MPa"))
+    table_penetration: tuple[float, ...] = field(default=(), metadata=_above(0, "mm"))
+    table_pressure: tuple[float, ...] = field(default=(), metadata=_above(0, "MPa"))
 
     @classmethod
     def from_preset(cls, preset: str = "czm3", **values: Any) -> Self:
@@ -501,11 +525,38 @@ class CohesiveConfig(_Section, BilinearOpenings):
         _check_keys(cls, table)
         return cls.from_preset(**table)
 
+    def _check_tables(self) -> None:
+        e, T = self.table_opening, self.table_traction
+        x, p = self.table_penetration, self.table_pressure
+        if self.law != "tabulated":
+            for name in ("table_opening", "table_traction", "table_penetration", "table_pressure"):
+                if getattr(self, name):
+                    raise ConfigError(self._key(name), f'is for law = "tabulated" only (law is {self.law!r})')
+            return
+        if self.preset != "none":
+            raise ConfigError(self._key("preset"), 'must be "none" with law = "tabulated" (the table '
+                              f"gives work, strength and stiffness), got {self.preset!r}")
+        if len(e) < 3 or len(T) != len(e):
+            raise ConfigError(self._key("table_traction"), f"needs as many values as table_opening, "
+                              f"at least 3, got {len(T)} and {len(e)}")
+        if e[0] != 0 or any(b <= a for a, b in zip(e, e[1:])):
+            raise ConfigError(self._key("table_opening"), f"must start at 0 and increase strictly, got {list(e)}")
+        if T[0] != 0 or T[-1] != 0 or max(T) <= 0:
+            raise ConfigError(self._key("table_traction"), f"must start and end at 0 and be > 0 "
+                              f"somewhere, got {list(T)}")
+        if len(x) != len(p):
+            raise ConfigError(self._key("table_pressure"), f"needs as many values as "
+                              f"table_penetration, got {len(p)} and {len(x)}")
+        if any(b <= a for a, b in zip(x, x[1:])) or any(b <= a for a, b in zip(p, p[1:])):
+            raise ConfigError(self._key("table_pressure"), "and table_penetration must increase "
+                              f"strictly, got {list(x)} and {list(p)}")
+
     def cohesive_zone_length(self, E_star: float) -> float:
         """Cohesive-zone length E* w / sigma^2 (mm) for a plane-strain modulus E_star (MPa)."""
         return cohesive_zone_length(E_star, self.work, self.strength)
 
     def _check(self) -> None:
+        self._check_tables()
         if self.preset != "none":
             preset = COHESIVE_PRESETS[self.preset]
             for spec in fields(self):
@@ -520,6 +571,12 @@ class CohesiveConfig(_Section, BilinearOpenings):
                         'set cohesive.preset = "none" to give your own values',
                     )
                 object.__setattr__(self, spec.name, expected)  # the table's exact value
+        if self.law == "tabulated":  # the table's own work, strength and initial stiffness
+            e, T = self.table_opening, self.table_traction
+            object.__setattr__(self, "work", sum(0.5 * (T[i] + T[i + 1]) * (e[i + 1] - e[i])
+                                                 for i in range(len(e) - 1)))
+            object.__setattr__(self, "strength", max(T))
+            object.__setattr__(self, "stiffness", T[1] / e[1])
         if self.law == "bilinear" and self.delta0 >= self.deltaf:
             raise ConfigError(
                 self._key("stiffness"),
@@ -729,7 +786,8 @@ class Config:
         return _dump_toml(self.to_dict(), units)
 
     def as_flat(self) -> dict[str, Scalar]:
-        """Values by dotted key, e.g. ``{"geometry.cell": "wedge", ...}``."""
+        """Values by dotted key, e.g. ``{"geometry.cell": "wedge", ...}`` (a table's values, e.g.
+        ``cohesive.table_opening``, as a tuple of floats)."""
         return {
             f"{name}.{key}": value
             for name, table in self.to_dict().items()

@@ -172,7 +172,8 @@ def test_flat_round_trip(config: Config) -> None:
     flat = config.as_flat()
     assert flat["geometry.cell"] == config.geometry.cell
     assert flat["cohesive.strength"] == config.cohesive.strength
-    assert all(isinstance(value, str | int | float) for value in flat.values())
+    assert all(isinstance(value, str | int | float) or (isinstance(value, tuple) and
+               all(isinstance(v, float) for v in value)) for value in flat.values())  # tables: tuples
     assert Config.from_flat(flat) == config
 
 
@@ -345,6 +346,8 @@ def test_exponential_law_skips_the_bilinear_check() -> None:
 
 LATTICE_PITCH = {"spacing_is": "pitch"}
 
+TABLE = {"table_opening": [0, 0.005, 0.02], "table_traction": [0, 0.026, 0]}  # mm, MPa
+
 INVALID = [
     # unknown tables and keys
     ({"geometri": {}}, "geometri", "allowed: geometry, material, cohesive, mesh"),
@@ -445,6 +448,23 @@ INVALID = [
         "cohesive.preset",
         "unknown preset 'czm5' (allowed: czm1, czm2, czm3, czm4, none)",
     ),
+    # tabulated law
+    ({"cohesive": {"table_opening": [0, 0.01, 0.02]}}, "cohesive.table_opening",
+     'is for law = "tabulated" only'),
+    ({"cohesive": {"law": "tabulated", **TABLE}}, "cohesive.preset", 'must be "none" with law = "tabulated"'),
+    ({"cohesive": {"law": "tabulated", "preset": "none"}}, "cohesive.table_traction", "at least 3, got 0"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_opening": [0, 0.02, 0.01]}},
+     "cohesive.table_opening", "must start at 0 and increase strictly"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_traction": [0, 0.02, 0.01]}},
+     "cohesive.table_traction", "must start and end at 0"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_traction": [0, -0.02, 0]}},
+     "cohesive.table_traction", "must be a list of numbers >= 0 MPa"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_traction": "0, 1, 0"}},
+     "cohesive.table_traction", "must be a list of numbers"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_penetration": [0.01]}},
+     "cohesive.table_pressure", "needs as many values as table_penetration, got 0 and 1"),
+    ({"cohesive": {"law": "tabulated", "preset": "none", **TABLE, "table_penetration": [0.01, 0.02],
+                   "table_pressure": [0.002, 0.001]}}, "cohesive.table_pressure", "must increase strictly"),
 ]
 
 
@@ -454,6 +474,19 @@ def test_invalid_config(raw: dict[str, Any], key: str, fragment: str) -> None:
     assert error.key == key
     assert fragment in error.message
     assert str(error) == f"{key}: {error.message}"
+
+
+def test_tabulated_law_round_trip() -> None:
+    """A tabulated law takes its work, strength and initial stiffness from its table, and its
+    resolved config (tables as TOML arrays) reloads to the same config."""
+    config = Config.from_dict({"cohesive": {"law": "tabulated", "preset": "none", **TABLE,
+                                            "table_penetration": [0.01, 0.03],
+                                            "table_pressure": [0.001, 0.004]}})
+    c = config.cohesive
+    assert c.table_opening == (0.0, 0.005, 0.02) and c.table_pressure == (0.001, 0.004)
+    assert c.strength == 0.026 and c.stiffness == pytest.approx(0.026 / 0.005)
+    assert c.work == pytest.approx(0.5 * 0.026 * 0.02)
+    assert Config.from_toml(config.to_toml()) == config
 
 
 def test_valid_edge_cases() -> None:

@@ -12,6 +12,7 @@ Integrals are computed with Gauss-Legendre on intervals split at the kinks of th
 for the piecewise-quadratic bilinear tractions (up to round-off).
 """
 
+import dataclasses
 import math
 
 import netgen.occ as occ
@@ -23,6 +24,7 @@ from ngrve.physics.cohesive import (
     CONTACT_ROUNDING,
     BilinearLaw,
     ExponentialLaw,
+    TabulatedLaw,
     contact_potential,
     damage_potential,
     dissipated_energy_density,
@@ -317,15 +319,26 @@ def test_ramp_potential_derivative_is_ramp():
 # Damage and dissipation
 # --------------------------------------------------------------------------------------------
 
+# a homogenised-looking table: a stiffening-then-softening rise to its peak and a steep drop
+ROUGH = TabulatedLaw((0.0, 0.01, 0.03, 0.045, 0.0455, 0.047), (0.0, 3e-4, 8e-4, 1.39e-3, 1.2e-3, 0.0))
+
+
+def through_bilinear_knots(preset, smoothing=0.05):
+    p = bilinear(preset, smoothing)
+    return TabulatedLaw((0.0, p.delta0, p.deltaf), (0.0, p.strength, 0.0), smoothing)
+
+
 LAWS = [pytest.param(bilinear(p, s), id=f"{p}-bilinear-{s}") for p in PRESETS for s in SMOOTHINGS] + [
-    pytest.param(exponential(p), id=f"{p}-exponential") for p in PRESETS
-]
+    pytest.param(exponential(p), id=f"{p}-exponential") for p in PRESETS] + [
+    pytest.param(through_bilinear_knots("czm3"), id="czm3-tabulated"), pytest.param(ROUGH, id="rough-tabulated")]
 
 
 def past_peak(law):
     """A history between the peak and full separation."""
     if isinstance(law, BilinearLaw):
         return 0.5 * (law.delta0 + law.deltaf)
+    if isinstance(law, TabulatedLaw):
+        return 0.5 * (law.peak_opening + law.openings[-1])
     return 3 * law.delta_c
 
 
@@ -536,3 +549,63 @@ def test_make_law():
     assert law == BilinearLaw(3.0e-4, 1.33e-2, 1.0, 0.1)
     law = make_law(CohesiveConfig.from_preset("czm4", law="exponential", smoothing=0.02))
     assert law == ExponentialLaw(3.0e-4, 2.0e-2, 0.02)
+
+
+# --------------------------------------------------------------------------------------------
+# Tabulated law
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("smoothing", SMOOTHINGS)
+@pytest.mark.parametrize("preset", PRESETS)
+def test_tabulated_through_bilinear_knots_is_the_bilinear_law(line_mesh, preset, smoothing):
+    """The table (0, delta0, deltaf), (0, sigma, 0) is the bilinear law: the same sum of rounded
+    ramps (every preset has delta0 < deltaf - delta0, so the same rounding width), to
+    round-off, in NumPy and as NGSolve CFs; and the config's law is built from the table."""
+    law, table = bilinear(preset, smoothing), through_bilinear_knots(preset, smoothing)
+    e = np.linspace(0.0, 1.5 * law.deltaf, 3001)
+    scale = law.strength
+    np.testing.assert_allclose(table.traction(e), law.traction(e), rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(table.potential(e), law.potential(e), rtol=0, atol=1e-12 * law.work)
+    x = ng.CoefficientFunction(ng.x)
+    xs = np.linspace(0.0, 0.35, 41)
+    np.testing.assert_allclose(eval_cf_x(line_mesh, table.traction(x), xs),
+                               eval_cf_x(line_mesh, law.traction(x), xs), rtol=0, atol=1e-12 * scale)
+    for name in ("peak_opening", "separation_opening", "stiffness", "strength", "softening_stiffness"):
+        assert getattr(table, name) == pytest.approx(getattr(law, name), rel=1e-12), name
+    assert table.work == pytest.approx(law.work, rel=1e-12)
+    config = CohesiveConfig(preset="none", law="tabulated", table_opening=table.openings,
+                            table_traction=table.tractions, smoothing=smoothing)
+    assert make_law(config) == table
+    assert (config.work, config.strength, config.stiffness) == pytest.approx((law.work, law.strength, law.stiffness))
+
+
+def test_tabulated_law_interpolates_its_table():
+    """Sharp (smoothing 0): T(e_i) = T_i, linear in between, zero beyond e_n; Phi' = T and
+    Phi(e_n) = the trapezoidal work of the table; rounded, Phi' = T still."""
+    sharp = dataclasses.replace(ROUGH, smoothing=0.0)
+    e, T = np.array(sharp.openings), np.array(sharp.tractions)
+    np.testing.assert_allclose(sharp.traction(e), T, rtol=0, atol=1e-15)
+    mid = 0.5 * (e[1:] + e[:-1])
+    np.testing.assert_allclose(sharp.traction(mid), 0.5 * (T[1:] + T[:-1]), rtol=0, atol=1e-15)
+    assert sharp.traction(np.array([0.05, 1.0])).tolist() == [0.0, 0.0]
+    assert float(sharp.potential(np.array(e[-1]))) == pytest.approx(sharp.work, rel=1e-12)
+    assert sharp.peak_opening == 0.045 and sharp.strength == 1.39e-3
+    assert sharp.softening_stiffness == pytest.approx(1.2e-3 / 0.0015)
+    for law in (sharp, ROUGH):
+        x = np.linspace(1e-4, 0.05, 997)
+        h = 1e-7
+        np.testing.assert_allclose(central_difference(law.potential, x, h), law.traction(x),
+                                   rtol=0, atol=1e-6 * law.strength)
+
+
+def test_tabulated_contact_is_its_pressure_table():
+    """With a pressure table the contact traction -d phi/d delta is p(x) at penetration
+    x = -delta - ec through (0, 0) and the table, continued with its last slope, zero at
+    positive gaps; without one it is the penalty."""
+    law = TabulatedLaw((0.0, 0.01, 0.02), (0.0, 1e-3, 0.0), 0.0, (0.01, 0.02), (1e-3, 4e-3))
+    x = np.array([-0.01, 0.0, 0.005, 0.01, 0.015, 0.02, 0.03])
+    want = np.array([0.0, 0.0, 0.5e-3, 1e-3, 2.5e-3, 4e-3, 7e-3])
+    pressure = -central_difference(lambda d: contact_potential(law, d, 123.0), -x, 1e-8)
+    np.testing.assert_allclose(pressure, want, rtol=0, atol=1e-9)
+    plain = dataclasses.replace(law, penetrations=(), pressures=())
+    pressure = -central_difference(lambda d: contact_potential(plain, d, 123.0), -x[-1:], 1e-8)
+    assert pressure[0] == pytest.approx(123.0 * 0.03, rel=1e-6)

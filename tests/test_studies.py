@@ -333,3 +333,20 @@ def test_make_report_keeps_sections_of_studies_not_run(tmp_path, monkeypatch):
         assert head.startswith("Generated 2026-01-02 by `x`; total 45.7 min (a 1 s); re-assembled ")
         assert head.count("re-assembled") == 1 and "--collect" in head
 
+
+def test_probe_on_pillars_fast():
+    """The upscaled probe (cell at 10 el/r, its homogenised law on a smooth probe sized for 7
+    pillars in contact at the cell's mean preload pressure, 3 elements in the law's
+    cohesive-zone length, about 35 s): it separates; its pull-off is below the bound T_peak x bonded area
+    (no point of the law carries more than its strength); and it lies within 25% of the
+    Maugis-Dugdale estimate with the law's work and strength (lambda about 1.1; the law is not
+    Dugdale's and the bonded area is the preload's, not free to grow: measured +8% here, +12%
+    at 5 el in l). The cell's work of separation from d = 0 is the law's (the drop carries the work past
+    the peak)."""
+    report = _load("probe_on_pillars").main(["--fast"])
+    (row,) = report["rows"]
+    law = report["law"]
+    assert row["completed"] and row["reason"] == "separated"
+    assert row["M"] < row["bonded_pillars"]
+    assert row["M"] == pytest.approx(row["md"], rel=0.25)
+    assert law.law_work == pytest.approx(law.work, rel=1e-3)

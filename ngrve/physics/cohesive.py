@@ -175,6 +175,94 @@ class ExponentialLaw:
         return self.work / self.delta_c * d * _exp(-d)
 
 
+def _ramp_sum(x, knots, slopes, eps: float, integrate: bool, linear_start: bool = False):
+    """sum_i (s_i - s_{i-1}) R_eps(x - x_i) with s_{-1} = 0 (or its integral, the Q_eps sum):
+    the continuous piecewise-linear function through knots x_0 < x_1 < ... with slope s_i
+    on [x_i, x_{i+1}] and s_n beyond the last knot, zero before the first, its kinks rounded.
+    ``linear_start``: the first term is s_0 (x - x_0) itself (or its square / 2), not rounded
+    (for x >= x_0 only, as a law of the opening e >= 0)."""
+    f = ramp_potential if integrate else ramp
+    total, before = 0 * x, 0.0
+    for i, (x_i, s_i) in enumerate(zip(knots, slopes)):
+        if i == 0 and linear_start:
+            total = s_i * ((x - x_i) * (x - x_i) / 2 if integrate else x - x_i)
+        elif s_i != before:
+            total = total + (s_i - before) * f(x - x_i, eps)
+        before = s_i
+    return total
+
+
+@dataclass(frozen=True)
+class TabulatedLaw:
+    """Piecewise-linear law through (e_i, T_i), i = 0..n: e_0 = 0 < e_1 < ... < e_n (mm),
+    T_0 = 0, T_i >= 0, T_n = 0 (MPa), zero beyond e_n; each kink rounded over eps = smoothing x
+    the shortest interval, as the bilinear law's (which is the table (0, delta0, deltaf),
+    (0, sigma, 0)). With slopes s_i = (T_{i+1} - T_i) / (e_{i+1} - e_i) and s_n = 0,
+
+        T(e) = s_0 e + sum_{i>=1} (s_i - s_{i-1}) R_eps(e - e_i),
+        Phi(e) = s_0 e^2 / 2 + sum_{i>=1} (s_i - s_{i-1}) Q_eps(e - e_i).
+
+    ``penetrations`` x_j (0 < x_1 < ...; mm) and ``pressures`` p_j (MPa), optional: a compliant
+    contact in place of the penalty, the pressure p(x) at penetration x = -delta through
+    (0, 0), (x_j, p_j), continued with its last slope (a homogenised pillared surface whose
+    pillars sink into the substrate: :mod:`ngrve.upscale`)."""
+
+    openings: tuple[float, ...]
+    tractions: tuple[float, ...]
+    smoothing: float = 0.05
+    penetrations: tuple[float, ...] = ()
+    pressures: tuple[float, ...] = ()
+
+    @property
+    def slopes(self) -> tuple[float, ...]:
+        e, T = self.openings, self.tractions
+        return tuple((T[i + 1] - T[i]) / (e[i + 1] - e[i]) for i in range(len(e) - 1)) + (0.0,)
+
+    @property
+    def eps(self) -> float:
+        return self.smoothing * min(b - a for a, b in zip(self.openings, self.openings[1:]))
+
+    @property
+    def stiffness(self) -> float:
+        """Initial slope T_1 / e_1 (N/mm^3)."""
+        return self.slopes[0]
+
+    @property
+    def strength(self) -> float:
+        return max(self.tractions)
+
+    @property
+    def work(self) -> float:
+        """int T de (N/mm), the trapezoidal sum of the table (the rounding removes a little)."""
+        e, T = self.openings, self.tractions
+        return sum(0.5 * (T[i] + T[i + 1]) * (e[i + 1] - e[i]) for i in range(len(e) - 1))
+
+    @property
+    def peak_opening(self) -> float:
+        """The opening of the largest traction (the first, where several are equal)."""
+        return self.openings[self.tractions.index(self.strength)]
+
+    @property
+    def separation_opening(self) -> float:
+        return self.openings[-1] + self.eps
+
+    @property
+    def softening_stiffness(self) -> float:
+        """Steepest negative slope (N/mm^3)."""
+        return max(-min(self.slopes), 0.0)
+
+    def potential(self, e):
+        return _ramp_sum(e, self.openings, self.slopes, self.eps, True, linear_start=True)
+
+    def traction(self, e):
+        return _ramp_sum(e, self.openings, self.slopes, self.eps, False, linear_start=True)
+
+    def pressure_slopes(self) -> tuple[float, ...]:
+        """Slopes of p(x) between the pressure knots (N/mm^3); the last continues beyond them."""
+        x, p = (0.0,) + self.penetrations, (0.0,) + self.pressures
+        return tuple((p[i + 1] - p[i]) / (x[i + 1] - x[i]) for i in range(len(x) - 1))
+
+
 def effective_separation(delta, slip2, shear_ratio: float, law):
     """delta_e = sqrt(max(delta, 0)^2 + beta |s|^2), guarded at 0 by 1e-9 of the peak opening."""
     dpos = maximum(delta, 0 * delta)
@@ -198,8 +286,13 @@ CONTACT_ROUNDING = 0.1  # contact onset rounded over 0.1 eps, shifted to start a
 
 def contact_potential(law, delta, penalty: float):
     """Frictionless non-penetration K_c Q_ec(-delta - ec), ec = 0.1 eps (N/mm): no force at
-    positive gaps, the full penalty past a penetration of 2 ec."""
+    positive gaps, the full penalty past a penetration of 2 ec. A law with a pressure table
+    (:class:`TabulatedLaw`) gives the compliant contact int p(x) dx, x = -delta - ec, instead,
+    its kinks rounded over ec."""
     ec = CONTACT_ROUNDING * law.eps
+    if getattr(law, "pressures", ()):
+        knots = (0.0,) + tuple(law.penetrations[:-1])
+        return _ramp_sum(-delta - ec, knots, law.pressure_slopes(), ec, True)
     return penalty * ramp_potential(-delta - ec, ec)
 
 
@@ -222,4 +315,7 @@ def make_law(cohesive):
     """The law of a :class:`~ngrve.config.CohesiveConfig`."""
     if cohesive.law == "bilinear":
         return BilinearLaw(cohesive.work, cohesive.strength, cohesive.stiffness, cohesive.smoothing)
+    if cohesive.law == "tabulated":
+        return TabulatedLaw(cohesive.table_opening, cohesive.table_traction, cohesive.smoothing,
+                            cohesive.table_penetration, cohesive.table_pressure)
     return ExponentialLaw(cohesive.work, cohesive.strength, cohesive.smoothing)
