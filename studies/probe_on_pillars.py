@@ -123,12 +123,14 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fast", action="store_true", help="cell at 10 el/r, one probe (7 pillars), 3 el in l")
     parser.add_argument("--pillars", default="", help="comma-separated pillars in contact (default 7,19,37,126)")
+    parser.add_argument("--elements", type=float, default=0.0,
+                        help="elements in the law's cohesive-zone length (default 5, --fast 3)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     cell = cell_run(args.fast)
     law = law_of_run(cell)
     pillars = [float(p) for p in args.pillars.split(",") if p] or ([7.0] if args.fast else [7.0, 19.0, 37.0, 126.0])
-    n_l = 3.0 if args.fast else 5.0
+    n_l = args.elements or (3.0 if args.fast else 5.0)
     rows = [run_probe(law, p, n_l) for p in pillars]
     wall = time.perf_counter() - t0
     T_peak = max(law.tractions)
