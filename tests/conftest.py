@@ -7,8 +7,8 @@ cores" (``solver.threads = 0``, :func:`ngrve.runtime.cores`) and a sweep's defau
 threads on two cores (NGSolve's task manager spins while it waits; oversubscribed it slows
 down several times).
 
-Tests that share a module-scoped fixture, or read what other tests of their module wrote, are
-kept on one worker in file order by an ``xdist_group`` mark (``--dist loadgroup``).
+Tests that share a module-scoped fixture are kept on one worker in file order by an
+``xdist_group`` mark (``--dist loadgroup``); no test reads what another one wrote.
 """
 
 import os

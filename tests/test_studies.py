@@ -6,9 +6,6 @@ import pathlib
 import numpy as np
 import pytest
 
-# on one test worker, in file order: the report test reads what the study tests wrote to studies/out/ (tests/conftest.py)
-pytestmark = pytest.mark.xdist_group("studies")
-
 STUDIES = pathlib.Path(__file__).parent.parent / "studies"
 
 
@@ -105,7 +102,6 @@ def test_stability_fast():
             assert r["pull_off_force"] == pytest.approx(ref, rel=0.015), method
 
 
-@pytest.mark.xdist_group("parametric")  # the longest test: not queued behind the other studies
 def test_parametric_fast():
     """Table 2 on the wedge at 4 el/r (gap reading, czm3): all nine separate; configuration 7
     (s = 0.512, h/2r = 0.25) alone touches the backing layer and has the highest pull-off and
@@ -290,19 +286,37 @@ def test_rim_band_core_fast(tmp_path):
     assert row["dofs"] < 0.6 * 4192
 
 
-def test_make_report_collects(tmp_path):
-    """The report assembles every study's section from studies/out/ (as the fast tests above
-    left it) with the paper's statements, copies the figures it shows, and refuses an unknown
-    study by name."""
+def test_make_report_collects(tmp_path, monkeypatch):
+    """The report assembles every study's section from the study outputs (here written by the
+    test, one per study with a figure, so that it does not depend on which study tests ran
+    before it) with the paper's statements, copies the figures it shows, leaves out a figure
+    no section shows, and refuses an unknown study by name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     make_report = _load("make_report")
-    out = make_report.main(["--collect", "--output", str(tmp_path / "REPORT.md")])
+    out = tmp_path / "out"
+    out.mkdir()
+    monkeypatch.setattr(make_report, "OUT", out)
+    for name, *_ in make_report.STUDIES:
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1])
+        fig.savefig(out / f"{name}_fig.png")
+        plt.close(fig)
+        (out / f"{name}.md").write_text(f"# {name}\n\nRESULT OF {name}\n\n![chart]({name}_fig.png)\n")
+    (out / "unused.png").write_bytes((out / f"{make_report.STUDIES[0][0]}_fig.png").read_bytes())
+    report = make_report.main(["--collect", "--output", str(tmp_path / "REPORT.md")])
     text = (tmp_path / "REPORT.md").read_text()
-    for _, _, title, paper in make_report.STUDIES:
-        assert f"## {title}" in text
+    for name, _, title, paper in make_report.STUDIES:
+        section = text.split(f"## {title}\n")[1].split("\n## ")[0]
+        assert f"RESULT OF {name}" in section and f"](report/{name}_fig.png)" in section
         if paper:
-            assert paper[:40] in text
-    for name in out["figures"]:
-        assert f"](report/{name})" in text and (tmp_path / "report" / name).stat().st_size > 1000
+            assert paper[:40] in section
+    assert report["figures"] == sorted(f"{name}_fig.png" for name, *_ in make_report.STUDIES)
+    for name in report["figures"]:
+        assert (tmp_path / "report" / name).stat().st_size > 1000
     with pytest.raises(SystemExit, match="unknown studies"):
         make_report.main(["--only", "nonsense", "--output", str(tmp_path / "x.md")])
 
