@@ -8,7 +8,9 @@ threads on two cores (NGSolve's task manager spins while it waits; oversubscribe
 down several times).
 
 Tests that share a module-scoped fixture are kept on one worker in file order by an
-``xdist_group`` mark (``--dist loadgroup``); no test reads what another one wrote.
+``xdist_group`` mark (``--dist loadgroup``); no test needs what another one wrote (the
+validation study reads the smooth study's finished histories where they exist, else runs
+the same cases itself).
 """
 
 import os
