@@ -61,6 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
                          help="run the cases on Dask: a local cluster, the scheduler at that "
                               "address, or SLURM jobs (pip install \"ngrve[cluster]\")")
 
+    p_up = sub.add_parser("upscale", help="the homogenised cohesive law of a lattice cell's run "
+                          "(traction per cell area on the grip displacement), as a [cohesive] table "
+                          "for a probe config")
+    p_up.add_argument("file", metavar="CELL.h5")
+    p_up.add_argument("-o", "--output", metavar="LAW.toml", help="write the table there (default: print it)")
+
     p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
     p_info.add_argument("files", nargs="+", metavar="OUT.h5")
 
@@ -272,6 +278,27 @@ def cmd_sweep(args, out=sys.stdout) -> int:
     return 1 if failed else 0
 
 
+def cmd_upscale(args, out=sys.stdout) -> int:
+    from .config import Config
+    from .upscale import law_of_run
+
+    law = law_of_run(args.file)
+    text = law.toml()
+    Config.from_toml(text)  # the table is a valid config before it is written
+    if not args.output:
+        print(text, end="", file=out)
+        return 0
+    try:
+        with open(args.output, "w") as f:
+            f.write(text)
+    except OSError as exc:
+        raise ConfigError("--output", f"cannot write {args.output!r}: {exc.strerror}") from None
+    print(f"{args.output}: strength {max(law.tractions):.6g} MPa, work {law.law_work:.6g} N/mm, "
+          f"{len(law.openings)} tension and {len(law.pressures)} compression knots; use it as "
+          f"ngrve run {args.output} --set geometry.model=probe ...", file=out)
+    return 0
+
+
 def cmd_info(args, out=sys.stdout) -> int:
     from .io.results import open_history
 
@@ -342,7 +369,7 @@ def main(argv=None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         commands = {"mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "info": cmd_info,
-                    "plot": cmd_plot, "export": cmd_export}
+                    "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale}
         return commands[args.command](args)
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)

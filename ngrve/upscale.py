@@ -38,9 +38,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ngrve.errors import NgrveError
+
 TENSION_KNOTS = 12   # knots of the rising branch (0 and the peak excluded)
 PRESSURE_KNOTS = 8   # knots of the compression branch
 MIN_DROP = 0.01      # x d_peak: the shortest drop from the peak to zero traction
+
+
+class UpscaleError(NgrveError, ValueError):
+    """A run that gives no homogenised law (not a separated lattice cell's, no tensile branch)."""
 
 
 @dataclass(frozen=True)
@@ -57,15 +63,33 @@ class HomogenisedLaw:
     law_work: float                  # N/mm, the table's (= work unless the drop was made steeper)
     source: str = ""
 
+    def table(self) -> dict[str, str]:
+        """The ``[cohesive]`` keys of this law, with their values as TOML text."""
+        return {"preset": '"none"', "law": '"tabulated"',
+                "table_opening": _toml_array(self.openings), "table_traction": _toml_array(self.tractions),
+                "table_penetration": _toml_array(self.penetrations),
+                "table_pressure": _toml_array(self.pressures)}
+
     def overrides(self) -> list[str]:
         """``--set`` style overrides that give a config this law."""
-        def array(values):
-            return "[" + ", ".join(repr(float(v)) for v in values) + "]"
-        return ["cohesive.preset=none", "cohesive.law=tabulated",
-                f"cohesive.table_opening={array(self.openings)}",
-                f"cohesive.table_traction={array(self.tractions)}",
-                f"cohesive.table_penetration={array(self.penetrations)}",
-                f"cohesive.table_pressure={array(self.pressures)}"]
+        return [f"cohesive.{key}={value}" for key, value in self.table().items()]
+
+    def toml(self) -> str:
+        """A ``[cohesive]`` table of this law, commented with where it came from, for a
+        config file (``ngrve upscale``)."""
+        units = {"table_opening": "mm", "table_traction": "MPa", "table_penetration": "mm",
+                 "table_pressure": "MPa"}
+        lines = [f"# homogenised law of {self.source or 'a lattice cell run'} (ngrve upscale)",
+                 f"# cell: pull-off {self.pull_off_force:.6g} N per pillar, area {self.cell_area:.6g} mm^2;"
+                 f" law: strength {max(self.tractions):.6g} MPa, work {self.law_work:.6g} N/mm"
+                 f" (the cell's {self.work:.6g})", "[cohesive]"]
+        for key, value in self.table().items():
+            lines.append(f"{key} = {value}" + (f"  # {units[key]}" if key in units else ""))
+        return "\n".join(lines) + "\n"
+
+
+def _toml_array(values) -> str:
+    return "[" + ", ".join(repr(float(v)) for v in values) + "]"
 
 
 def _thinned(index: np.ndarray, d: np.ndarray, count: int) -> np.ndarray:
@@ -85,14 +109,14 @@ def homogenised_law(d, force, phase, cell_area: float, source: str = "") -> Homo
     retract = np.flatnonzero(phase == "retract")
     compress = np.flatnonzero(phase == "compress")
     if len(retract) == 0 or len(compress) == 0:
-        raise ValueError("homogenised law: the run needs compress and retract steps")
+        raise UpscaleError("homogenised law: the run needs compress and retract steps")
     if force[retract].max(initial=0.0) <= 0:
-        raise ValueError("homogenised law: the run has no tensile force")
+        raise UpscaleError("homogenised law: the run has no tensile force")
     peak = retract[np.argmax(force[retract])]
     d_peak, T_peak = d[peak], force[peak] / cell_area
     start = retract[np.argmax(d[retract] >= 0)]  # the first retract step at d >= 0
     if d[start] < 0 or start > peak:
-        raise ValueError("homogenised law: the retract branch does not reach d >= 0 before its peak")
+        raise UpscaleError("homogenised law: the retract branch does not reach d >= 0 before its peak")
     # work of separation from d = 0: the trapezoids of the retract steps from the first at d >= 0
     # (the piece from d = 0 to it is one more trapezoid, from F(0) by interpolation)
     path = retract[retract >= start]
@@ -129,9 +153,9 @@ def law_of_run(path: str | os.PathLike) -> HomogenisedLaw:
 
     h = open_history(path)
     if h.config.geometry.model != "lattice":
-        raise ValueError(f"homogenised law: {path} is not a lattice cell's run")
+        raise UpscaleError(f"homogenised law: {path} is not a lattice cell's run")
     if not h.complete or h.summary.get("reason") != "separated":
-        raise ValueError(f"homogenised law: {path} did not separate ({h.summary.get('reason', 'incomplete')})")
+        raise UpscaleError(f"homogenised law: {path} did not separate ({h.summary.get('reason', 'incomplete')})")
     x = h.history
     return homogenised_law(x["displacement"], x["force"], x["phase"], h.config.geometry.cell_area,
                            source=os.fspath(path))

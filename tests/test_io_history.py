@@ -395,3 +395,28 @@ def test_profile_accounts_for_the_run(run):
     table = profile_table(profile, sim.setup_seconds).splitlines()
     assert table[0] == "time split (s)" and table[-2].startswith("all") and table[-1].startswith("share")
     assert len(table) == len(profile) + 4
+
+
+def test_upscale_cli(run, tmp_path):
+    """``ngrve upscale CELL.h5 -o LAW.toml`` writes the homogenised law of the cell's run as a
+    [cohesive] table that a probe config loads (the tables of ngrve.upscale, exactly); a run
+    that did not finish is refused in one line."""
+    from ngrve.upscale import law_of_run
+
+    path, _ = run
+    law_file = tmp_path / "law.toml"
+    result = ngrve("upscale", str(path), "-o", str(law_file))
+    assert result.returncode == 0, result.stderr
+    config = load_config(law_file, ["geometry.model=probe"])
+    law = law_of_run(path)
+    c = config.cohesive
+    assert c.law == "tabulated" and c.table_opening == law.openings and c.table_traction == law.tractions
+    assert c.table_penetration == law.penetrations and c.table_pressure == law.pressures
+    assert c.work == pytest.approx(law.law_work, rel=1e-12)
+    unfinished = tmp_path / "unfinished.h5"
+    shutil.copy(path, unfinished)
+    with h5py.File(unfinished, "r+") as f:
+        f.attrs["complete"] = 0
+    bad = ngrve("upscale", str(unfinished))
+    assert bad.returncode == 1 and len(bad.stderr.strip().splitlines()) == 1
+    assert "did not separate" in bad.stderr
