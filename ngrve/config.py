@@ -225,7 +225,7 @@ from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, ge
 
 from geometry.lattice import hexagonal_cell_area, lattice_pitch, min_periodic_pitch
 from ngrve.errors import ConfigError
-from ngrve.lengths import BilinearOpenings, cohesive_zone_length
+from ngrve.lengths import BilinearOpenings, cohesive_zone_length, table_work
 
 __all__ = [
     "COHESIVE_PRESETS",
@@ -573,8 +573,7 @@ class CohesiveConfig(_Section, BilinearOpenings):
                 object.__setattr__(self, spec.name, expected)  # the table's exact value
         if self.law == "tabulated":  # the table's own work, strength and initial stiffness
             e, T = self.table_opening, self.table_traction
-            object.__setattr__(self, "work", sum(0.5 * (T[i] + T[i + 1]) * (e[i + 1] - e[i])
-                                                 for i in range(len(e) - 1)))
+            object.__setattr__(self, "work", table_work(e, T))
             object.__setattr__(self, "strength", max(T))
             object.__setattr__(self, "stiffness", T[1] / e[1])
         if self.law == "bilinear" and self.delta0 >= self.deltaf:

@@ -5,6 +5,7 @@ With work of adhesion w (N/mm), peak traction sigma (MPa) and initial stiffness 
 - opening at peak traction of the bilinear law:        delta0 = sigma / K         (mm)
 - opening at full separation of the bilinear law:      deltaf = 2 w / sigma       (mm)
 - Hillerborg cohesive-zone length (M = 1):             l = E* w / sigma^2         (mm)
+- work of a tabulated (piecewise-linear) law:          w = sum (T_i + T_i+1) / 2 (e_i+1 - e_i)  (N/mm)
 
 with E* the plane-strain modulus of the substrate (MPa). This module is their one home: the
 config (:class:`~ngrve.config.CohesiveConfig`), the laws (:class:`~ngrve.physics.cohesive.BilinearLaw`)
@@ -23,6 +24,13 @@ def bilinear_delta0(strength: float, stiffness: float) -> float:
 def bilinear_deltaf(work: float, strength: float) -> float:
     """Opening at full separation of the bilinear law, 2 w / sigma (mm)."""
     return 2 * work / strength
+
+
+def table_work(openings, tractions) -> float:
+    """Work (N/mm) of the piecewise-linear law through (openings (mm), tractions (MPa)): the
+    trapezoidal sum, the area under the table."""
+    return float(sum(0.5 * (tractions[i] + tractions[i + 1]) * (openings[i + 1] - openings[i])
+                     for i in range(len(openings) - 1)))
 
 
 def cohesive_zone_length(E_star: float, w: float, sigma: float) -> float:

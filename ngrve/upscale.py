@@ -20,8 +20,8 @@ From a separated run, :func:`homogenised_law` takes
   cell's work of separation from d = 0 over all its steps (snap-back included) and W_knots
   the area under the knots up to the peak: the law's work is the cell's. A single-valued law
   cannot follow a snap-back (the grip moving back while the force falls); its work is what
-  the probe-scale interface must dissipate. Where that drop would be shorter than MIN_DROP x d_peak it is
-  that long instead (the law's larger work is reported);
+  the probe-scale interface must dissipate. Where that drop would be shorter than
+  MIN_DROP x d_peak it is that long instead (the law's larger work is reported);
 - compression: the compress steps, (x, p) = (-d, -F / A), at most PRESSURE_KNOTS of them: a
   compliant contact, the pillars sinking into the substrate, continued past the cell's preload
   with its last slope.
@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ngrve.errors import NgrveError
+from ngrve.lengths import table_work
 
 TENSION_KNOTS = 12   # knots of the rising branch (0 and the peak excluded)
 PRESSURE_KNOTS = 8   # knots of the compression branch
@@ -60,7 +61,7 @@ class HomogenisedLaw:
     cell_area: float                 # mm^2 per pillar
     pull_off_force: float            # N per pillar, of the cell
     work: float                      # N/mm, the cell's work of separation from d = 0, per area
-    law_work: float                  # N/mm, the table's (= work unless the drop was made steeper)
+    law_work: float                  # N/mm, the table's (= work unless the drop was lengthened to MIN_DROP)
     source: str = ""
 
     def table(self) -> dict[str, str]:
@@ -134,7 +135,7 @@ def homogenised_law(d, force, phase, cell_area: float, source: str = "") -> Homo
     knots = _thinned(inside, d, TENSION_KNOTS)
     e = np.array([0.0, *d[knots], d_peak])
     t = np.array([0.0, *np.maximum(force[knots], 0.0) / cell_area, T_peak])
-    rise_table = float(np.sum(0.5 * (t[1:] + t[:-1]) * np.diff(e)))  # the knots' own rise
+    rise_table = table_work(e, t)  # the knots' own rise
     drop = max(2 * (work - rise_table) / T_peak, MIN_DROP * d_peak)
     openings, tractions = (*e, d_peak + drop), (*t, 0.0)
     law_work = rise_table + 0.5 * T_peak * drop

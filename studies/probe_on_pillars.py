@@ -37,9 +37,10 @@ import math
 import pathlib
 import time
 
+import numpy as np
+
 from ngrve import reference
 from ngrve.config import load_config
-from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 from ngrve.upscale import law_of_run
 
@@ -82,8 +83,7 @@ def run_probe(law, pillars: float, n_l: float) -> dict:
     sim = simulate(config)
     wall = time.perf_counter() - t0
     r = sim.result
-    h = open_history(path)
-    bonded = float(h.history["bonded_area"].max())
+    bonded = max(x.bonded_area for x in r.history)
     a_b = math.sqrt(bonded / math.pi)
     W, sigma, E = law.work, max(law.tractions), config.E_star
     pitch = base.geometry.pitch
@@ -94,7 +94,7 @@ def run_probe(law, pillars: float, n_l: float) -> dict:
             "md": reference.maugis_dugdale_pull_off(sigma, R, W, E) / law.pull_off_force,
             "lambda": reference.maugis_parameter(sigma, R, W, E), "reason": r.reason,
             "completed": r.completed, "steps": r.steps, "wall": wall,
-            "curve": (h.history["displacement"], h.history["force"])}
+            "curve": (np.array([x.displacement for x in r.history]), np.array([x.force for x in r.history]))}
 
 
 def figure(law, rows, path: pathlib.Path) -> None:

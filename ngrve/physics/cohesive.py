@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ngrve.lengths import BilinearOpenings
+from ngrve.lengths import BilinearOpenings, table_work
 
 try:  # NGSolve is always installed with ngrve; the NumPy path serves tests and plotting
     import ngsolve as ng
@@ -234,8 +234,7 @@ class TabulatedLaw:
     @property
     def work(self) -> float:
         """int T de (N/mm), the trapezoidal sum of the table (the rounding removes a little)."""
-        e, T = self.openings, self.tractions
-        return sum(0.5 * (T[i] + T[i + 1]) * (e[i + 1] - e[i]) for i in range(len(e) - 1))
+        return table_work(self.openings, self.tractions)
 
     @property
     def peak_opening(self) -> float:
