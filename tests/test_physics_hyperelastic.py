@@ -17,7 +17,7 @@ from netgen.occ import X, Y, Z, Box, OCCGeometry, Pnt, Rectangle
 
 from ngrve.solve import newton
 from ngrve.solve.linear import DirectSolver, dof_weights
-from ngrve.physics import hyperelastic
+from ngrve.physics.compiled import compiler
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 
 MU = 0.005  # MPa, the substrate (SPEC Table 1)
@@ -200,7 +200,7 @@ def _assembled(field, energy):
     return form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()
 
 
-@pytest.mark.skipif(not hyperelastic._compiler(), reason="no ngscxx (C++ compilation) here")
+@pytest.mark.skipif(not compiler(), reason="no ngscxx (C++ compilation) here")
 def test_compiled_energy_reused_on_another_mesh():
     """The bulk energy compiled to machine code once (solver.compile) is reused for fields of
     the same layout on other meshes: on a mesh it was not compiled from, in a finitely deformed
@@ -224,7 +224,7 @@ def test_compiled_energy_reused_on_another_mesh():
     assert np.max(np.abs(R1 - R2)) <= 1e-12 * np.max(np.abs(R2))
 
 
-@pytest.mark.skipif(not hyperelastic._compiler(), reason="no ngscxx (C++ compilation) here")
+@pytest.mark.skipif(not compiler(), reason="no ngscxx (C++ compilation) here")
 def test_compiled_axisymmetric_energy_matches_interpreted():
     """The axisymmetric bulk energy compiled to machine code ("auto" compiles 2D fields of 1500
     DOFs or more) assembles the interpreted residual and tangent to round-off (1e-12) in a

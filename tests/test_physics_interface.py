@@ -10,12 +10,15 @@ keep the bond made there.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pytest
 
 from ngrve.config import load_config
 from ngrve.meshing import build_mesh
 from ngrve.physics.adhesion import AdhesionProblem
+from ngrve.physics.compiled import compiler
 
 STEP = 0.08  # mm, rigid translation towards the surface
 
@@ -82,3 +85,45 @@ def test_footprint_bonds_the_pillar_tops_only():
     problem.commit()
     assert np.array_equal(h.b.vec.FV().NumPy(), bonded)
     assert np.all(problem.interface.gap_values()[r > config.geometry.pillar_radius] < 0)
+
+
+@pytest.mark.skipif(not compiler(), reason="no ngscxx (C++ compilation) here")
+def test_compiled_interface_energy_matches_interpreted(caplog):
+    """solver.compile = "real" compiles the interface energy (cohesive potential with contact,
+    and the drag term) to machine code with the bulk ("auto" does so for 3D problems of 2500
+    DOFs or more): on a coarse wedge cell, in a state with penetration, cohesive opening,
+    softening and separated points, partly bonded, with damage and slip since bonding, the
+    problem's residual and tangent must equal the interpreted problem's to round-off (1e-11)."""
+    import ngsolve as ng
+
+    def problem(mode):
+        config = load_config(None, ["geometry.cell=wedge", "mesh.elements_per_radius=4",
+                                    "solver.threads=1", f"solver.compile={mode}"])
+        p = AdhesionProblem(config, build_mesh(config))
+        law, h, region = p.law, p.interface.history, p.interface.region
+        ux, uy, uz = p.field.gfu.components[:3]
+        top = 2.0 * law.separation_opening  # u_z from -top to +top: every branch of the law
+        uz.Set(-top * ng.sin(40 * ng.x + 25 * ng.y + 0.3))
+        ux.Set(0.3 * top * ng.cos(30 * ng.y))
+        uy.Set(0.2 * top * ng.sin(20 * ng.x))
+        p.field.gfu.components[3].Set(1e-4 * ng.cos(10 * ng.x))
+        h.b.Set(ng.IfPos(ng.sin(70 * ng.x * ng.y + 1.0), 1.0, 0.0), definedon=region)
+        h.m.Set(law.separation_opening * (0.5 + 0.5 * ng.sin(55 * ng.x - 12 * ng.y)), definedon=region)
+        for i, (xb, nb) in enumerate(zip(h.x_bond, h.n_bond)):
+            xb.Set((ng.x, ng.y, ng.z)[i] + 0.1 * top * ng.sin(9 * (i + 1) * ng.x), definedon=region)
+            nb.Set(1.0 if i == 2 else 0.0, definedon=region)
+        p.form.AssembleLinearization(p.field.gfu.vec)
+        res = p.field.gfu.vec.CreateVector()
+        p.form.Apply(p.field.gfu.vec, res)
+        return p, p.form.mat.AsVector().FV().NumPy().copy(), res.FV().NumPy().copy()
+
+    interpreted, K2, R2 = problem("none")
+    with caplog.at_level(logging.INFO, logger="ngrve.physics.compiled"):
+        compiled, K1, R1 = problem("real")
+    assert "interface energy compiled to machine code" in caplog.text  # no fallback
+    g = interpreted.interface.gap_values()
+    law = interpreted.law
+    assert (g < 0).any() and ((g > 0) & (g < law.peak_opening)).any()
+    assert ((g > law.peak_opening) & (g < law.separation_opening)).any() and (g > law.separation_opening).any()
+    assert np.max(np.abs(K1 - K2)) <= 1e-11 * np.max(np.abs(K2))
+    assert np.max(np.abs(R1 - R2)) <= 1e-11 * np.max(np.abs(R2))

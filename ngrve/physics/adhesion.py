@@ -35,6 +35,7 @@ from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
 from ngrve.physics.cohesive import make_law
 from ngrve.config import Config
+from ngrve.physics.compiled import energy_for
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
 from ngrve.meshing import MeshedModel
 from ngrve.physics.surfaces import rigid_surface
@@ -169,7 +170,9 @@ class AdhesionProblem:
         form += ng.Variation(bulk * ng.dx)
         ds = self.interface.ds
         phi = self.interface.potential(u)
-        form += ng.Variation((weight * (phi + self.drag.energy(u))).Compile() * ds)
+        interface = energy_for(weight * (phi + self.drag.energy(u)), self.config.solver.compile,
+                               "interface", f.ndof, self.model.mesh.dim)
+        form += ng.Variation(interface * ds)
         if self.newmark is not None:
             form += ng.Variation(self.newmark.energy(u).Compile() * ng.dx)
         if self.viscosity is not None:

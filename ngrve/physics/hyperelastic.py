@@ -30,24 +30,16 @@ from __future__ import annotations
 
 import logging
 import math
-import os
-import shutil
-import sys
 from dataclasses import dataclass
 
 import ngsolve as ng
 from ngsolve import CF, Det, Id, Inv, Trace, grad, log
 
+from ngrve.physics.compiled import check_mode, real_compiled, wanted
+
 logger = logging.getLogger(__name__)
 
 AXES = ("x", "y", "z")
-COMPILE_MODES = ("auto", "real", "none")
-# "auto" compiles fields of at least this many DOFs, by mesh dimension. 2D (axisymmetric, P2,
-# one thread): interpreted 14.0 ms per tangent and 2.97 ms per residual at 707 DOFs, 87.7 and
-# 19.3 ms at 4192; compiled 4.9 / 1.32 and 35.8 / 3.55 ms; compiling takes 3.2 s with ccache
-# holding the code (12 s without), which a run of about 250 tangents and 1500 residuals repays
-# from about 1500 DOFs
-AUTO_COMPILE_DOFS = {2: 1500, 3: 2500}
 AXIS_TOL = 1e-12  # mm: points with r below this are on the axis
 # bulk energies compiled to machine code, by field layout and shear modulus (see
 # compiled_bulk_energy)
@@ -155,19 +147,6 @@ def bulk_energy(field: MixedField, material: NeoHookean, u=None, p=None) -> CF:
     return field.volume_weight() * material.lagrangian(F, p)
 
 
-def _compiler() -> bool:
-    """Whether NGSolve's compiler wrapper ``ngscxx`` can be called (it is looked up on PATH;
-    a virtual environment that is not activated has it beside its python, which is then put
-    on PATH)."""
-    if shutil.which("ngscxx"):
-        return True
-    here = os.path.dirname(sys.executable)
-    if os.access(os.path.join(here, "ngscxx"), os.X_OK):
-        os.environ["PATH"] = here + os.pathsep + os.environ.get("PATH", "")
-        return True
-    return False
-
-
 def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "auto") -> CF:
     """:func:`bulk_energy` of the trial functions, ``Compile``d for a ``Variation``.
 
@@ -175,7 +154,7 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     the tangent about 2-3x faster than interpreted, for about 7 s of C++ compilation, under 1 s
     where NGSolve's ``ngscxx`` finds ccache with this code in its cache);
     ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
-    for fields of at least ``AUTO_COMPILE_DOFS`` DOFs (3D 2500: the nominal wedge cell at 10
+    for fields of at least ``compiled.AUTO_DOFS["bulk"]`` DOFs (3D 2500: the nominal wedge cell at 10
     el/r has 3237; 2D 1500: the axisymmetric cell at 40 el/r has 1978, with the rim band at
     n = 8 4192; smaller runs finish before compilation would pay); ``"none"`` interprets. A
     compiled energy is kept for the rest of the process and reused by every field of the same
@@ -184,24 +163,15 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     assembles the same matrices on any mesh (checked in the tests). Where compilation is not
     possible (no ``ngscxx`` or compiler) the interpreted energy is used and a warning logged.
     """
-    if mode not in COMPILE_MODES:
-        raise ValueError(f"compile: unknown mode {mode!r} (allowed: {', '.join(COMPILE_MODES)})")
+    check_mode(mode)
     energy = bulk_energy(field, material)
-    if mode == "none":
-        return energy.Compile()
     key = (field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
-    if key in _COMPILED:
+    if mode != "none" and key in _COMPILED:
         return _COMPILED[key]
-    if mode == "auto" and field.ndof < AUTO_COMPILE_DOFS[field.mesh.dim]:
+    if not wanted(mode, "bulk", field.ndof, field.mesh.dim):
         return energy.Compile()
-    if not _compiler():
-        logger.warning("no ngscxx on PATH: the bulk energy is interpreted (solver.compile)")
+    compiled = real_compiled(energy, "bulk")
+    if compiled is None:
         return energy.Compile()
-    try:
-        compiled = energy.Compile(realcompile=True, wait=True)
-    except Exception as exc:  # NGSolve raises NgException when the compiler fails
-        logger.warning("compiling the bulk energy failed (%s): interpreted instead", exc)
-        return energy.Compile()
-    logger.info("bulk energy compiled to machine code (%s)", key)
     _COMPILED[key] = compiled
     return compiled
