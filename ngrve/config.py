@@ -176,13 +176,15 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         (auto: the first of the three that solves a tangent accurately, per factorisation; one
         that failed is tried again after 4, 8, 16, ... factorisations).
     ``compile = "auto"``
-        ``"auto"`` (3D problems of 2500 DOFs or more, 2D of 1500 or more: the bulk energy is
-        compiled to machine code by NGSolve's ``Compile(realcompile=True)``, about 7 s once per process (once per
-        machine where ``ngscxx`` finds ccache: see README), and reused
-        by every later problem of the same field layout and shear modulus, smaller ones
-        included; other problems are interpreted) | ``"real"`` (compile always) | ``"none"``
-        (interpreted). Falls back to interpreted, with a warning, where no C++ compiler
-        (``ngscxx``) is found.
+        ``"auto"`` | ``"real"`` (compile always) | ``"none"`` (interpreted): energies compiled
+        to machine code by NGSolve's ``Compile(realcompile=True)``. "auto" compiles the bulk
+        energy of 3D problems of 2500 DOFs or more and 2D of 1500 or more (about 7 s once per
+        process, once per machine where ``ngscxx`` finds ccache: see README; reused by every
+        later problem of the same field layout and shear modulus, smaller ones included), and
+        the interface energy (cohesive potential, contact, drag) of 3D problems of 2500 DOFs or
+        more (per problem: 2.7 s with ccache warm, 13 s cold); other problems are interpreted
+        (measured thresholds: :mod:`ngrve.physics.compiled`). Falls back to interpreted, with a
+        warning, where no C++ compiler (``ngscxx``) is found.
     ``threads = 0``
         Integer >= 0; 0 = all cores.
     ``newton_tol = 1e-8``
