@@ -113,12 +113,10 @@ def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float
     """Build the substrate block of symmetry cell ``kind`` (wedge, triangle, periodic, axisym).
 
     ``pitch`` is centre to centre (mm); ``max_size`` 0 picks min(pitch/2, thickness/3);
-    ``band``: a finer band around the rim (axisymmetric cell only, so far).
+    ``band``: a finer band around the rim (:func:`rim_rings`).
     """
     _check(pillar_radius, pitch, thickness, rim_size)
     if band is not None:
-        if kind != "axisym":
-            raise ValueError(f"band: a rim band is built on the axisymmetric cell only, got {kind!r}")
         if min(band.inner, band.outer, band.size) <= 0 or band.size > rim_size:
             raise ValueError(f"band: inner, outer and size must be > 0 and size <= rim_size "
                              f"{rim_size:g} mm, got {band}")
@@ -132,7 +130,7 @@ def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float
     plane = plane_cell(kind, pitch)
     if kind == "axisym":
         return _axisym_cell(plane, pillar_radius, thickness, rim_size, max_size, grading, band)
-    return _prism_cell(plane, pillar_radius, thickness, rim_size, max_size, grading)
+    return _prism_cell(plane, pillar_radius, thickness, rim_size, max_size, grading, band)
 
 
 def _polygon_face(vertices):
@@ -161,18 +159,47 @@ def collar_radius(kind: str, pillar_radius: float, pitch: float, rim_size: float
     from the rim to the nearest cell side or neighbour's collar (p/2 for the wedge and
     triangle, the rhombus' inscribed radius p sqrt(3)/4 for the periodic cell, the cell
     radius R for the axisymmetric one)."""
-    room = {"periodic": pitch * math.sqrt(3) / 4, "axisym": axisym_cell_radius(pitch)}.get(kind, pitch / 2)
+    room = _room(kind, pitch)
     width = AXISYM_COLLAR_WIDTH if kind == "axisym" else COLLAR_WIDTH
     return min(pillar_radius + width * rim_size, 0.5 * (pillar_radius + room))
 
 
+def _room(kind: str, pitch: float) -> float:
+    """Distance (mm) from a pillar centre to the nearest cell side or half-way to a neighbour."""
+    return {"periodic": pitch * math.sqrt(3) / 4, "axisym": axisym_cell_radius(pitch)}.get(kind, pitch / 2)
+
+
+def rim_rings(kind: str, r: float, pitch: float, h: float,
+              band: RimBand | None = None) -> tuple[list[float], list[float]]:
+    """The radii (mm) at which the interface face is cut around each pillar centre, and the
+    element size (mm) of the ring that ends at each radius (the first: the disc inside it).
+
+    Without a band: the pillar top and a collar of the backing out to
+    :func:`collar_radius`, both of size h. With a ``band``: cut at r - inner and r + outer
+    (each end kept inside the face it cuts, half-way at most), the rings next to the rim of
+    the band's size and the pillar top inside of size h; with a core, cut at r - core and
+    r + core too where those fall inside the band, the core's rings of the band's size and
+    the rest of the band of its coarse size."""
+    if band is None:
+        return [r, collar_radius(kind, r, pitch, h)], [h, h]
+    lo, hi = r - min(band.inner, 0.5 * r), min(r + band.outer, 0.5 * (r + _room(kind, pitch)))
+    cuts, sizes = [lo, r, hi], [h, band.size, band.size]
+    if band.core > 0:
+        if r - band.core > lo + _TOL:
+            cuts, sizes = [lo, r - band.core] + cuts[1:], [h, band.coarse] + sizes[1:]
+        if r + band.core < hi - _TOL:
+            cuts, sizes = cuts[:-1] + [r + band.core, hi], sizes + [band.coarse]
+    return cuts, sizes
+
+
 def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
-                grading: float) -> CellGeometry:
+                grading: float, band: RimBand | None = None) -> CellGeometry:
+    """The cell's prism, its interface face cut into the rings of :func:`rim_rings` around
+    each pillar centre (each of its size; the rim edge of the finer size beside it)."""
     base = _polygon_face(plane.vertices)
-    pillar_top = base * occ.Glue(_pillar_discs(plane, r))
-    rc = collar_radius(plane.kind, r, plane.pitch, h)
-    collar = base * occ.Glue(_pillar_discs(plane, rc))
-    solid = occ.Glue([base.Extrude(t), collar, pillar_top]).solids[0]
+    cuts, sizes = rim_rings(plane.kind, r, plane.pitch, h, band)
+    rings = [base * occ.Glue(_pillar_discs(plane, c)) for c in reversed(cuts)]
+    solid = occ.Glue([base.Extrude(t)] + rings).solids[0]
 
     n_sides = len(plane.vertices)
     normals = plane.side_normals
@@ -187,8 +214,9 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
         c = face.center
         if abs(c.z) < _TOL:
             face.name = INTERFACE_PILLAR if _inside_pillar(plane, r, face) else INTERFACE_BACKING
-            if _inside_pillar(plane, rc, face):  # the pillar top, or the collar around its rim
-                face.maxh = maxh(h, 3)
+            ring = next((k for k, c in enumerate(cuts) if _inside_pillar(plane, c, face)), None)
+            if ring is not None:  # the pillar top, or a ring around its rim
+                face.maxh = maxh(sizes[ring], 3)
         elif abs(c.z - t) < _TOL:
             face.name = GRIP
         else:
@@ -200,7 +228,12 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
         c = edge.center
         if abs(c.z) < _TOL and _on_rim(plane, r, c.x, c.y, edge):
             edge.name = RIM
-            edge.maxh = maxh(h, 3)
+            k = cuts.index(r)
+            edge.maxh = maxh(min(sizes[k], sizes[k + 1]), 3)
+        elif band is not None and abs(c.z) < _TOL:  # the band's other arcs, as fine as beside them
+            for k, cut in enumerate(cuts):
+                if _on_rim(plane, cut, c.x, c.y, edge):
+                    edge.maxh = maxh(min(sizes[k:k + 2]), 3)
     if plane.kind == "periodic":
         a1, a2 = ((*a, 0.0) for a in lattice_vectors(plane.pitch))
         by_name = {f.name: f for f in solid.faces}
@@ -252,16 +285,7 @@ def _axisym_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float
     R = axisym_cell_radius(plane.pitch)
     if R <= r:
         raise ValueError(f"pitch: the axisymmetric cell radius {R:.6g} mm must exceed the pillar radius {r}")
-    if band is None:
-        cuts, sizes = [r, collar_radius("axisym", r, plane.pitch, h)], [h, h]
-    else:
-        lo, hi = r - min(band.inner, 0.5 * r), min(r + band.outer, 0.5 * (r + R))
-        cuts, sizes = [lo, r, hi], [h, band.size, band.size]
-        if band.core > 0:
-            if r - band.core > lo + _TOL:
-                cuts, sizes = [lo, r - band.core] + cuts[1:], [h, band.coarse] + sizes[1:]
-            if r + band.core < hi - _TOL:
-                cuts, sizes = cuts[:-1] + [r + band.core, hi], sizes + [band.coarse]
+    cuts, sizes = rim_rings("axisym", r, plane.pitch, h, band)
     face = occ.WorkPlane().MoveTo(0, 0)
     for x in cuts:
         face = face.LineTo(x, 0)

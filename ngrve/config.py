@@ -115,7 +115,7 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         automatic (1.25 x the largest of the Hertz contact radius at the indentation or preload
         and the JKR zero-load contact radius, capped at 0.8 x the grip radius).
     ``rim_band_elements = 0.0``
-        >= 0; 0 = no band. If > 0 (axisymmetric lattice cell only, so far): a band of element
+        >= 0; 0 = no band. If > 0 (lattice cells only, so far): a band of element
         size min(rim_fillet, l) / n around the rim (l alone for a sharp rim; l = E* w / sigma^2
         the cohesive-zone length), from ``rim_band_inner`` x l inside the rim (the pillar top,
         where the crack front runs before the peak) to ``rim_band_outer`` x l outside it (the
@@ -726,11 +726,9 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
 
     def __post_init__(self) -> None:
-        if self.mesh.rim_band_elements > 0 and (self.geometry.model != "lattice"
-                                                or self.geometry.cell != "axisym"):
-            raise ConfigError("mesh.rim_band_elements", "> 0 is built on the axisymmetric lattice "
-                              "cell only so far (geometry.model = \"lattice\", geometry.cell = "
-                              f"\"axisym\"), got {self.geometry.model} / {self.geometry.cell}")
+        if self.mesh.rim_band_elements > 0 and self.geometry.model != "lattice":
+            raise ConfigError("mesh.rim_band_elements", "> 0 is built on the lattice cells only so "
+                              f"far (geometry.model = \"lattice\"), got {self.geometry.model!r}")
         band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
         h = self.mesh.rim_size(self.geometry, self.material, self.cohesive)
         if band is not None and band[4] > h:

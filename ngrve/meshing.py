@@ -81,15 +81,17 @@ def _wedge_images(config: Config):
         raise ConfigError("mesh.build", f"'wedge_images' needs a lattice wedge, triangle or periodic "
                           f"cell, not {g.model if g.model != 'lattice' else g.cell!r} (allowed: netgen)")
     h = m.rim_size(g, config.material, config.cohesive)
+    band = m.rim_band(g, config.material, config.cohesive)
+    band = RimBand(*band) if band else None
     wedge = lattice_cell("wedge", g.pillar_radius, g.pitch, g.substrate_thickness, h,
-                         max_size=m.max_size, grading=m.grading)
+                         max_size=m.max_size, grading=m.grading, band=band)
     wedge_mesh = ng.Mesh(wedge.generate_mesh())
     if g.cell == "wedge":
         return wedge, wedge_mesh
     mesh = ng.Mesh(wedge_images(wedge_mesh, g.cell, g.pitch))
     if g.cell == "triangle":
         target = lattice_cell("triangle", g.pillar_radius, g.pitch, g.substrate_thickness, h,
-                              max_size=m.max_size, grading=m.grading)
+                              max_size=m.max_size, grading=m.grading, band=band)
         return target, mesh
     plane = PlaneCell("periodic", g.pitch, hexagon_vertices(g.pitch),
                       (PillarSector((0.0, 0.0), 0.0, 2 * math.pi),), 1.0)

@@ -235,6 +235,42 @@ def test_axisym_rim_band_sizes():
     assert len(lengths["band"]) >= (band.inner + band.outer) / band.size * 0.9
 
 
+@pytest.mark.parametrize("kind", ["wedge", "periodic"])
+def test_prism_rim_band_sizes(kind):
+    """A rim band of size h/2 from r - 0.02 to r + 0.04 mm on a 3D cell (around every pillar
+    centre of the periodic cell): the interface triangles inside the band have mean edges of
+    the band's size (within 15%: Netgen's 3D faces come out 5-12% above the maxh asked for,
+    which asks 0.9 x), those on the pillar top inside it graded towards h, the band's faces
+    cover exactly its ring, and the names follow the contract (pillar triangles within r)."""
+    r, h = 0.07, 0.014
+    band = RimBand(inner=0.02, outer=0.04, size=h / 2)
+    geo = lattice_cell(kind, r, 0.396, 0.6, h, band=band)
+    mesh = ng.Mesh(geo.generate_mesh())
+    centres = np.array([s.centre for s in plane_cell(kind, 0.396).sectors])
+    lengths = {"band": [], "top": []}
+    band_area = 0.0
+    for el in mesh.Elements(ng.BND):
+        if el.mat not in contract.LATTICE_INTERFACE:
+            continue
+        p = np.array([mesh[v].point[:2] for v in el.vertices])
+        dist = np.min(np.hypot(*(p[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1)
+        edges = [np.linalg.norm(p[i] - p[j]) for i, j in ((0, 1), (1, 2), (2, 0))]
+        if np.all(dist > r - band.inner - 1e-9) and np.all(dist < r + band.outer + 1e-9):
+            lengths["band"] += edges
+            (ax, ay), (bx, by) = p[1] - p[0], p[2] - p[0]
+            band_area += 0.5 * abs(ax * by - ay * bx)
+        elif np.all(dist < r - band.inner - h):
+            lengths["top"] += edges
+        assert (el.mat == contract.INTERFACE_PILLAR) == bool(np.all(dist <= r + 1e-9))
+    assert np.mean(lengths["band"]) == pytest.approx(band.size, rel=0.15)
+    # graded from the band to h (the pillar top inside it is only 3.6 h wide)
+    assert 1.3 * band.size < np.mean(lengths["top"]) < 1.15 * h
+    ring = math.pi * ((r + band.outer) ** 2 - (r - band.inner) ** 2) * FRACTIONS[kind]
+    # the band's faces are the ring: its straight triangles' chords change the area by about
+    # s^3 / (12 R) per segment of length s on an arc of radius R (measured: under 4e-5)
+    assert band_area == pytest.approx(ring, rel=1e-3)
+
+
 def test_axisym_rim_band_core_sizes():
     """A band of 2.2 um (l / 4) from r - 0.027 to r + 0.053 mm with a core of 0.125 um within
     1.5 um of the rim (a 0.5 um fillet, 3 radii, n = 4): the segments inside the core are
@@ -265,7 +301,6 @@ def test_axisym_rim_band_core_sizes():
                                     dict(inner=0.01, outer=0.01, size=0.001, core=0.002, coarse=0.0005),
                                     dict(inner=0.01, outer=0.01, size=0.001, core=-1.0, coarse=0.002)])
 def test_rim_band_rejects_bad_input(kwargs):
-    with pytest.raises(ValueError, match="band"):
-        lattice_cell("axisym", 0.07, 0.396, 0.6, 0.007, band=RimBand(**kwargs))
-    with pytest.raises(ValueError, match="axisymmetric"):
-        lattice_cell("wedge", 0.07, 0.396, 0.6, 0.007, band=RimBand(0.01, 0.01, 0.001))
+    for kind in ("axisym", "wedge"):
+        with pytest.raises(ValueError, match="band"):
+            lattice_cell(kind, 0.07, 0.396, 0.6, 0.007, band=RimBand(**kwargs))
