@@ -1,8 +1,9 @@
-"""Pull-off of the nominal axisymmetric cell with a graded band of fine elements at the rim.
+"""Pull-off of the nominal lattice cell with a graded band of fine elements at the rim.
 
-    python studies/verification/rim_band.py [--fast] [--fillets 0.007,0.0035,0] [--levels 1,2,4,8]
+    python studies/verification/rim_band.py [--fast] [--cell axisym] [--fillets 0.007,0.0035,0] [--levels 1,2,4,8]
 
-Configuration 5 with czm3 (gap reading), axisymmetric cell, one thread. The rim band
+Configuration 5 with czm3 (gap reading), axisymmetric cell (``--cell``: or a 3D cell, whose
+band is built around its pillar rim alike), one thread. The rim band
 (``mesh.rim_band_elements`` = n) puts elements of min(rim_fillet, l) / n (l = E* w / sigma^2 =
 0.0089 mm; l alone for the sharp rim) from 3 l inside the rim to 6 l outside it, graded to
 h = r / 10 elsewhere on the pillar top: the refinement where the crack front runs before the
@@ -54,13 +55,18 @@ def stored_lines() -> str:
                      else "no converged value")
             lines.append(f"- fillet {f} um: {value}" + (f" ({row['note']})" if row.get("note") else ""))
         lines.append(f"- {fillets['note']}")
+    wedge = refs.get("wedge_nominal_rim_band")
+    if wedge:
+        rows = ", ".join(f"n = {n}: {row['pull_off_force']:.5f} mN ({row['dofs']} DOFs, {row['wall_s']} s)"
+                         for n, row in wedge["rows"].items())
+        lines.append(f"- wedge cell, 7 um rim: {rows}. {wedge['note']}")
     if "modelling_choices" in refs:
         lines += [f"- {row}" for row in refs["modelling_choices"]["rows"]]
     return "\n".join(lines)
 
 
-def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0) -> dict:
-    config = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
+def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0, cell: str = "axisym") -> dict:
+    config = load_config(None, [f"geometry.cell={cell}", f"geometry.rim_fillet={fillet}",
                                 f"mesh.rim_band_elements={n}", f"mesh.rim_band_core={core}",
                                 "solver.threads=1", "output.snapshot_every=0"])
     t0 = time.perf_counter()
@@ -92,14 +98,16 @@ def main(argv=None) -> dict:
     parser.add_argument("--fast", action="store_true", help="7 um fillet, n = 1 and 2 (CI)")
     parser.add_argument("--fillets", default="0.007,0.0035,0", help="rim fillet radii, mm")
     parser.add_argument("--levels", default="1,2,4,8", help="rim band elements n, ratio 2")
+    parser.add_argument("--cell", default="axisym", help="geometry.cell: axisym, wedge, triangle, periodic")
     parser.add_argument("--core", type=float, default=0.0,
                         help="mesh.rim_band_core: fillet-sized elements only within core x fillet of the rim")
     args = parser.parse_args(argv)
     fillets = [0.007] if args.fast else [float(x) for x in args.fillets.split(",")]
     levels = [1.0, 2.0] if args.fast else [float(x) for x in args.levels.split(",")]
-    folder = OUT / ("rim_band-fast" if args.fast else "rim_band")
+    name = "rim_band" + ("" if args.cell == "axisym" else f"-{args.cell}") + ("-fast" if args.fast else "")
+    folder = OUT / name
     folder.mkdir(parents=True, exist_ok=True)
-    rows = [run(f, n, folder, args.core) for f in fillets for n in levels]
+    rows = [run(f, n, folder, args.core, args.cell) for f in fillets for n in levels]
     lines = ["| rim fillet (um) | n | band element (um) | DOFs | pull-off (mN) | change | ended | wall s |",
              "|---|---|---|---|---|---|---|---|"]
     families = {}
@@ -126,8 +134,9 @@ def main(argv=None) -> dict:
     band = ("band of min(fillet, l) / n from 3 l inside to 6 l outside the rim"
             + (f", the fillet's size only within {args.core:g} fillets of the rim (l / n beyond)"
                if args.core > 0 else ""))
-    (OUT / ("rim_band-fast.md" if args.fast else "rim_band.md")).write_text(
-        f"# Rim band convergence\n\nAxisymmetric nominal cell, czm3, {band}."
+    cell = "Axisymmetric" if args.cell == "axisym" else args.cell.capitalize()
+    (OUT / f"{name}.md").write_text(
+        f"# Rim band convergence\n\n{cell} nominal cell, czm3, {band}."
         f"{' Fast mode.' if args.fast else ''}\n\n{text}\n")
     (folder / "rim_band.json").write_text(json.dumps({"rows": rows, "families": {
         str(k): v for k, v in families.items()}}, indent=1))
