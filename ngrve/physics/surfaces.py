@@ -29,7 +29,9 @@ from geometry.lattice import lattice_vectors
 
 from .cohesive import maximum, minimum
 
-_ETA = 1e-9  # mm, guard of square roots at the pillar axis and the rim edge
+# mm, guard of square roots at the pillar axis and the rim edge (the gap is exact farther from
+# them than this; 1e-9 made it 1e-9 off at the fillet's centre line, the continuity test's TOL)
+_ETA = 1e-12
 
 
 def _guarded_sqrt(a):
