@@ -88,11 +88,14 @@ def test_footprint_bonds_the_pillar_tops_only():
 
 
 @pytest.mark.skipif(not compiler(), reason="no ngscxx (C++ compilation) here")
-def test_compiled_interface_energy_matches_interpreted(caplog):
+@pytest.mark.parametrize("straight", [False, True], ids=["slipped", "pulled_straight_off"])
+def test_compiled_interface_energy_matches_interpreted(caplog, straight):
     """solver.compile = "real" compiles the interface energy (cohesive potential with contact,
     and the drag term) to machine code with the bulk ("auto" does so for 3D problems of 2500
     DOFs or more): on a coarse wedge cell, in a state with penetration, cohesive opening,
-    softening and separated points, partly bonded, with damage and slip since bonding, the
+    softening and separated points, partly bonded, with damage and slip since bonding (or
+    ``straight``: every point moved along the bond normal only, where the squared slip cancels
+    to round-off, which compiled code once made negative and the separation NaN), the
     problem's residual and tangent must equal the interpreted problem's to round-off (1e-11)."""
     import ngsolve as ng
 
@@ -104,13 +107,15 @@ def test_compiled_interface_energy_matches_interpreted(caplog):
         ux, uy, uz = p.field.gfu.components[:3]
         top = 2.0 * law.separation_opening  # u_z from -top to +top: every branch of the law
         uz.Set(-top * ng.sin(40 * ng.x + 25 * ng.y + 0.3))
-        ux.Set(0.3 * top * ng.cos(30 * ng.y))
-        uy.Set(0.2 * top * ng.sin(20 * ng.x))
+        if not straight:
+            ux.Set(0.3 * top * ng.cos(30 * ng.y))
+            uy.Set(0.2 * top * ng.sin(20 * ng.x))
         p.field.gfu.components[3].Set(1e-4 * ng.cos(10 * ng.x))
         h.b.Set(ng.IfPos(ng.sin(70 * ng.x * ng.y + 1.0), 1.0, 0.0), definedon=region)
         h.m.Set(law.separation_opening * (0.5 + 0.5 * ng.sin(55 * ng.x - 12 * ng.y)), definedon=region)
         for i, (xb, nb) in enumerate(zip(h.x_bond, h.n_bond)):
-            xb.Set((ng.x, ng.y, ng.z)[i] + 0.1 * top * ng.sin(9 * (i + 1) * ng.x), definedon=region)
+            xb.Set((ng.x, ng.y, ng.z)[i] + (0.0 if straight else 0.1 * top * ng.sin(9 * (i + 1) * ng.x)),
+                   definedon=region)
             nb.Set(1.0 if i == 2 else 0.0, definedon=region)
         p.form.AssembleLinearization(p.field.gfu.vec)
         res = p.field.gfu.vec.CreateVector()

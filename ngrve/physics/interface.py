@@ -35,7 +35,7 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
-from ngrve.physics.cohesive import dissipated_energy_density, effective_separation, interface_potential, maximum
+from ngrve.physics.cohesive import dissipated_energy_density, effective_separation, interface_potential
 
 log = logging.getLogger(__name__)
 
@@ -176,15 +176,17 @@ class Interface:
         return self._gap_at(self.position(u))
 
     def slip2(self, u):
-        """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF), at least 0:
-        for a slip along n_b, |x - x_b|^2 - ((x - x_b) . n_b)^2 cancels to round-off of either
-        sign (compiled code contracts it with fused multiply-adds: -1e-20 mm^2 at points
-        pulled straight off, where the square root of the effective separation, guarded by
-        (1e-9 peak opening)^2 = 3e-23 mm^2, then gave NaN)."""
+        """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF), as the
+        squared norm of s = (x - x_b) - ((x - x_b) . n_b) n_b: never negative, and smooth at
+        s = 0. (|x - x_b|^2 - ((x - x_b) . n_b)^2, equal for a unit n_b, cancels to round-off
+        of either sign for points pulled straight off: compiled code, with fused multiply-adds,
+        made it -1e-20 mm^2 there, below the effective separation's guard (1e-9 peak
+        opening)^2 = 3e-23 mm^2, and the separation NaN.)"""
         h = self.history
-        slip = [xi - xb for xi, xb in zip(self.position(u), h.x_bond)]
-        normal = sum(si * ni for si, ni in zip(slip, h.n_bond))
-        return maximum(sum(si * si for si in slip) - normal * normal, 0.0 * normal)
+        d = [xi - xb for xi, xb in zip(self.position(u), h.x_bond)]
+        normal = sum(di * ni for di, ni in zip(d, h.n_bond))
+        slip = [di - normal * ni for di, ni in zip(d, h.n_bond)]
+        return sum(si * si for si in slip)
 
     def separation(self, u):
         """Effective separation e (CF) that drives damage."""
