@@ -214,7 +214,7 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
         c = face.center
         if abs(c.z) < _TOL:
             face.name = INTERFACE_PILLAR if _inside_pillar(plane, r, face) else INTERFACE_BACKING
-            ring = next((k for k, c in enumerate(cuts) if _inside_pillar(plane, c, face)), None)
+            ring = next((k for k, cut in enumerate(cuts) if _inside_pillar(plane, cut, face)), None)
             if ring is not None:  # the pillar top, or a ring around its rim
                 face.maxh = maxh(sizes[ring], 3)
         elif abs(c.z - t) < _TOL:
@@ -226,14 +226,14 @@ def _prism_cell(plane: PlaneCell, r: float, t: float, h: float, max_size: float,
                 symmetry[face.name] = (normals[k][0], normals[k][1], 0.0)
     for edge in solid.edges:
         c = edge.center
-        if abs(c.z) < _TOL and _on_rim(plane, r, c.x, c.y, edge):
-            edge.name = RIM
-            k = cuts.index(r)
-            edge.maxh = maxh(min(sizes[k], sizes[k + 1]), 3)
-        elif band is not None and abs(c.z) < _TOL:  # the band's other arcs, as fine as beside them
-            for k, cut in enumerate(cuts):
-                if _on_rim(plane, cut, c.x, c.y, edge):
-                    edge.maxh = maxh(min(sizes[k:k + 2]), 3)
+        if abs(c.z) >= _TOL:
+            continue
+        # the rim, and with a band its other arcs too: as fine as the rings beside them
+        for k, cut in enumerate(cuts):
+            if (cut == r or band is not None) and _on_rim(plane, cut, c.x, c.y, edge):
+                edge.maxh = maxh(min(sizes[k:k + 2]), 3)
+                if cut == r:
+                    edge.name = RIM
     if plane.kind == "periodic":
         a1, a2 = ((*a, 0.0) for a in lattice_vectors(plane.pitch))
         by_name = {f.name: f for f in solid.faces}

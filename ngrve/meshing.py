@@ -57,15 +57,19 @@ def auto_contact_radius(config: Config) -> float:
     return min(1.25 * max(a_hertz, a_jkr), 0.8 * grip_radius(R, g.probe_height))
 
 
+def rim_band(config: Config) -> RimBand | None:
+    """The rim band of ``config`` (:meth:`~ngrve.config.MeshConfig.rim_band`), or None."""
+    band = config.mesh.rim_band(config.geometry, config.material, config.cohesive)
+    return RimBand(*band) if band else None
+
+
 def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
     """The OCC geometry of ``config`` (not yet meshed)."""
     g, m = config.geometry, config.mesh
     h = m.rim_size(g, config.material, config.cohesive)
     if g.model == "lattice":
-        band = m.rim_band(g, config.material, config.cohesive)
         return lattice_cell(g.cell, g.pillar_radius, g.pitch, g.substrate_thickness, h,
-                            max_size=m.max_size, grading=m.grading,
-                            band=RimBand(*band) if band else None)
+                            max_size=m.max_size, grading=m.grading, band=rim_band(config))
     if g.surface != "flat":
         raise ConfigError("geometry.surface", "'pillars' is not available for the probe model yet "
                           "(allowed now: flat)")
@@ -81,8 +85,7 @@ def _wedge_images(config: Config):
         raise ConfigError("mesh.build", f"'wedge_images' needs a lattice wedge, triangle or periodic "
                           f"cell, not {g.model if g.model != 'lattice' else g.cell!r} (allowed: netgen)")
     h = m.rim_size(g, config.material, config.cohesive)
-    band = m.rim_band(g, config.material, config.cohesive)
-    band = RimBand(*band) if band else None
+    band = rim_band(config)
     wedge = lattice_cell("wedge", g.pillar_radius, g.pitch, g.substrate_thickness, h,
                          max_size=m.max_size, grading=m.grading, band=band)
     wedge_mesh = ng.Mesh(wedge.generate_mesh())
@@ -112,9 +115,9 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
         mesh.Curve(curve_order or config.mesh.order)
     seconds = time.perf_counter() - start
     h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
-    band = config.mesh.rim_band(config.geometry, config.material, config.cohesive)
+    band = rim_band(config)
     if band is not None:
-        h = band[2]  # the element size at the rim is the band's
+        h = band.size  # the element size at the rim is the band's
     if isinstance(geometry, ProbeGeometry):
         stats = mesh_statistics(mesh, geometry.contact_radius, *PROBE_INTERFACE)
     else:

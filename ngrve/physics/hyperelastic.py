@@ -28,7 +28,6 @@ indefinite.
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import dataclass
 
@@ -36,8 +35,6 @@ import ngsolve as ng
 from ngsolve import CF, Det, Id, Inv, Trace, grad, log
 
 from ngrve.physics.compiled import check_mode, real_compiled, wanted
-
-logger = logging.getLogger(__name__)
 
 AXES = ("x", "y", "z")
 AXIS_TOL = 1e-12  # mm: points with r below this are on the axis
