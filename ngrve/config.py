@@ -199,6 +199,14 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``"jump"`` (displacement control jumps over an unstable detachment by pseudo-time
         relaxation and flags it; path-following does the same where its steps collapse) |
         ``"stop"`` (the run ends there with its reason).
+    ``snap_back = "jump"``
+        ``"jump"`` | ``"follow"``: what path-following does where the path turns back in grip
+        displacement (a snap-back, unstable under grip control) once the force has fallen below
+        95% of its peak: jump as the grip would (to the stress-free substrate where the energy
+        stored breaks every bond left, else by relaxation to the nearest equilibrium), or
+        follow the unstable branch to separation (the whole equilibrium path, which ``ngrve
+        upscale`` needs for the work of separation). The pull-off is the same (it comes
+        before); "jump" saves the softening tail (nominal run: about half the factorisations).
     ``tangent_reuse = 0.25``
         Dimensionless, 0 <= tangent_reuse < 1: keep a factorised tangent (modified Newton) while
         every iteration with it reduces the residual by at least this factor; 0 = a fresh
@@ -257,6 +265,7 @@ Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening", "riks"]
 LineSearch = Literal["backtracking", "none"]
 OnUnstable = Literal["jump", "stop"]
+SnapBack = Literal["follow", "jump"]
 MeshBuild = Literal["netgen", "wedge_images"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
@@ -676,6 +685,7 @@ class SolverConfig(_Section):
     newmark_gamma: float = field(default=0.6, metadata=_at_least(0.5))
     line_search: LineSearch = "backtracking"
     on_unstable: OnUnstable = "jump"
+    snap_back: SnapBack = "jump"
 
     def _check(self) -> None:
         if self.newmark_gamma > 1:

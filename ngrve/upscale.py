@@ -44,6 +44,9 @@ from ngrve.lengths import table_work
 TENSION_KNOTS = 12   # knots of the rising branch (0 and the peak excluded)
 PRESSURE_KNOTS = 8   # knots of the compression branch
 MIN_DROP = 0.01      # x d_peak: the shortest drop from the peak to zero traction
+UNTRACED = 0.5       # x the peak force: a jump from above it leaves the work of separation untraced
+# (solver.snap_back = "jump" jumps from below 0.95 of the peak, down to about 0.77 on the nominal
+# cells; path-following's own jump over the last ligament starts near 0.14)
 
 
 class UpscaleError(NgrveError, ValueError):
@@ -158,5 +161,14 @@ def law_of_run(path: str | os.PathLike) -> HomogenisedLaw:
     if not h.complete or h.summary.get("reason") != "separated":
         raise UpscaleError(f"homogenised law: {path} did not separate ({h.summary.get('reason', 'incomplete')})")
     x = h.history
+    force, jump = np.asarray(x["force"], dtype=float), np.asarray(x["jump"], dtype=bool)
+    peak = force.max(initial=0.0)
+    high = np.flatnonzero(jump[1:] & (force[:-1] > UNTRACED * peak))
+    if len(high):
+        k = int(high[0])
+        raise UpscaleError(
+            f"homogenised law: {path} jumped from {force[k] / peak:.2f} of its peak force at d = "
+            f"{x['displacement'][k]:.6g} mm, so its work of separation is not traced; run the cell "
+            f"with solver.snap_back = \"follow\"")
     return homogenised_law(x["displacement"], x["force"], x["phase"], h.config.geometry.cell_area,
                            source=os.fspath(path))

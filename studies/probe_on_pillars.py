@@ -58,7 +58,9 @@ def cell_run(fast: bool) -> pathlib.Path:
     mesh = ["mesh.elements_per_radius=10"] if fast else ["mesh.rim_band_elements=8"]
     if not path.exists():
         RUNS.mkdir(parents=True, exist_ok=True)
+        # the whole equilibrium path: the law's work of separation is its integral
         simulate(load_config(None, ["geometry.cell=axisym", "solver.threads=1", *mesh,
+                                    "solver.snap_back=follow",
                                     f"output.file={path}"]))
     return path
 

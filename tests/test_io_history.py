@@ -30,8 +30,9 @@ pytestmark = pytest.mark.xdist_group("io_history")
 # one thread: assembly sums in a fixed order, so a resumed run retraces the uninterrupted one
 # (with two, round-off differences can send the serrated detachment path along another branch,
 # which moves the pull-off of this coarse mesh by up to 0.3%)
+# the whole path (solver.snap_back = "follow"): ngrve upscale needs it
 FAST = ["geometry.cell=axisym", "mesh.elements_per_radius=8", "output.snapshot_every=5",
-        "solver.threads=1"]
+        "solver.threads=1", "solver.snap_back=follow"]
 
 
 def ngrve(*args, cwd=None, timeout=300):

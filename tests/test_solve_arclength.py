@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from ngrve.physics.adhesion import AdhesionProblem
 from ngrve.config import load_config
 from ngrve.meshing import column_model
-from ngrve.solve.protocol import run_protocol
+from ngrve.solve.protocol import PAST_PEAK, run_protocol
 from ngrve.runtime import task_manager
 
 # on one test worker, in file order: its tests share the path-following runs, a module fixture (tests/conftest.py)
@@ -33,8 +33,9 @@ SIGMA, K, W = 1e-3, 1.0, 1e-4
 DELTA0, DELTAF = SIGMA / K, 2 * W / SIGMA
 
 
-def _pull(method: str, constraint: str = "opening", law: str = "bilinear"):
+def _pull(method: str, constraint: str = "opening", law: str = "bilinear", snap_back: str = "follow"):
     config = load_config(None, [f"solver.arc_constraint={constraint}", f"cohesive.law={law}",
+        f"solver.snap_back={snap_back}", "solver.threads=1",
         "geometry.model=probe", f"material.shear_modulus={MU}", "cohesive.preset=none",
         f"cohesive.work={W}", f"cohesive.strength={SIGMA}", f"cohesive.stiffness={K}",
         "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02",
@@ -99,6 +100,24 @@ def test_energy_balance_through_snap_back(arc):
         stored = r.elastic_energy + r.interface_energy + r.dissipated_energy
         assert abs(r.external_work - stored) < 0.01 * total, r
     assert h[-1].dissipated_energy == pytest.approx(W * math.pi * A**2, rel=0.01)
+
+
+def test_jump_at_the_snap_back_keeps_the_pull_off(arc):
+    """With solver.snap_back = "jump" the path is the followed one up to the snap-back (the
+    same pull-off: one thread, so the same steps), then jumps once the force is below PAST_PEAK of the peak:
+    fewer steps, and at separation every bond is broken all the same (w pi a^2 dissipated)."""
+    follow, law = arc
+    if law != "bilinear":
+        pytest.skip("one law suffices: the jump does not depend on it")
+    jumped = _pull("arclength", snap_back="jump")
+    assert jumped.completed, jumped.reason
+    assert jumped.pull_off_force == pytest.approx(follow.pull_off_force, rel=1e-12)
+    h = jumped.history
+    k = next(i for i, r in enumerate(h) if r.jump)
+    assert h[k - 1].force < PAST_PEAK * jumped.pull_off_force
+    assert h[k - 1].displacement < h[k - 2].displacement  # it jumped where the path turned back
+    assert h[-1].dissipated_energy == pytest.approx(W * math.pi * A**2, rel=0.01)
+    assert jumped.newton_iterations < follow.newton_iterations
 
 
 def test_displacement_control_jumps_over_it():

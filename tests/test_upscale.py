@@ -115,3 +115,18 @@ def test_tabulated_law_on_a_column():
     law_work = sum(0.5 * (a + b) * (y - x) for a, b, x, y in zip(
         TABLE["table_traction"], TABLE["table_traction"][1:], TABLE["table_opening"], TABLE["table_opening"][1:]))
     assert result.history[-1].dissipated_energy == pytest.approx(law_work * area, rel=0.01)
+
+
+def test_law_needs_the_traced_path(tmp_path):
+    """A cell run that jumped over its snap-back (solver.snap_back = "jump", the default) has
+    no traced work of separation: law_of_run refuses it, naming the key to set."""
+    from ngrve.simulate import simulate
+    from ngrve.upscale import UpscaleError, law_of_run
+
+    path = tmp_path / "cell.h5"
+    config = load_config(None, ["geometry.cell=axisym", "mesh.elements_per_radius=5", "solver.threads=1",
+                                "output.snapshot_every=0", f"output.file={path}"])
+    sim = simulate(config)
+    assert sim.result.completed and any(r.jump for r in sim.result.history)
+    with pytest.raises(UpscaleError, match='solver.snap_back = "follow"'):
+        law_of_run(path)

@@ -15,7 +15,11 @@ Phases (:attr:`ProtocolState.stage`), each one kind of step:
   where its arc step has been cut below ARC_COLLAPSE of its first one, the discrete path
   breaks up (the last ligament, a few quadrature points wide, snaps; on the nominal wedge every
   step that small was one of that stall, the force within 0.5% over it, at 6, 8 and 10 el/r),
-  and the protocol jumps;
+  and the protocol jumps; with ``solver.snap_back = "jump"`` (the default) it also jumps where
+  an accepted arc step turned back in grip displacement (a snap-back: under grip control the
+  state there is unstable and the grip's body snaps) with the force below PAST_PEAK of its
+  peak, so that the pull-off (the largest force, which comes before) is not missed by a dip
+  on the way to it; "follow" traces the unstable branch to separation;
 - ``jump``: a grip step of JUMP_STEP x max_step over an unstable stretch, flagged in the
   history: straight to the stress-free substrate where that is possible (an exact equilibrium,
   nothing inside the cohesive range, and the energy stored suffices to break every bond left),
@@ -82,6 +86,7 @@ GROWTH = 1.5           # step factor after an easy step
 EASY_ITERATIONS = 4    # Newton iterations of an easy step (without tangent reuse)
 EASY_TANGENTS = 2      # fresh tangents of an easy step (with tangent reuse)
 PRELOAD_CUT = (0.1, 0.95)  # bounds of the factor of a step that overshot the preload
+PAST_PEAK = 0.95       # x the peak force: a snap-back below it is jumped (solver.snap_back = "jump")
 MIN_STEP = 1e-3        # x max_step: displacement steps have collapsed below it
 MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until inertia or
 # viscosity carries the body through an unstable detachment
@@ -457,6 +462,15 @@ class Protocol:
         st.step = d_try - st.d
         rec, figures = self._accept(result, d_try, f_try, False)
         self._end_if_separated(figures, past_peak=True)
+        if (not st.reason and self.settings.snap_back == "jump" and st.step < 0
+                and 0 < st.force < PAST_PEAK * st.peak_f):
+            # the path turns back well past its peak: unstable under grip control, which jumps
+            log.info("snap-back at d = %.6g mm, force %.3g of the peak: jumping", st.d,
+                     st.force / st.peak_f)
+            st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
+            self._start_jump()
+            self._accepted(rec)
+            return
         st.tau *= self._growth(result, change)
         self._accepted(rec)
 

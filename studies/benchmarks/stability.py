@@ -19,8 +19,9 @@ Methods (config overrides, nothing tuned per case):
 - ``damped``: displacement control, damped Newton (backtracking), no jumps;
 - ``damped+jumps``: displacement control, damped Newton, unstable detachments jumped by
   pseudo-time relaxation and flagged (``solver.method = "displacement"``);
-- ``arclength``: the default (displacement steps until softening, then path-following with
-  the opening constraint; jumps only where its steps collapse);
+- ``arclength``: the default method (displacement steps until softening, then path-following
+  with the opening constraint), tracing the snap-back (``solver.snap_back = "follow"``; the
+  default "jump" would jump it); jumps only where its steps collapse;
 - ``riks``: the same with the Riks/Crisfield normal-plane constraint on the displacement DOFs
   (``solver.arc_constraint = "riks"``);
 - ``dynamic``: implicit Newmark (gamma = 0.6) at the paper's 0.01 mm/s with the substrate's
@@ -58,8 +59,8 @@ METHODS = {
               "solver.tangent_reuse=0"],
     "damped": ["solver.method=displacement", "solver.on_unstable=stop"],
     "damped+jumps": ["solver.method=displacement"],
-    "arclength": ["solver.method=arclength"],
-    "riks": ["solver.method=arclength", "solver.arc_constraint=riks"],
+    "arclength": ["solver.method=arclength", "solver.snap_back=follow"],
+    "riks": ["solver.method=arclength", "solver.arc_constraint=riks", "solver.snap_back=follow"],
     "dynamic": ["solver.method=dynamic"],
     "viscous": ["solver.method=displacement"],  # + cohesive.viscosity per case
 }
