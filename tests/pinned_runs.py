@@ -40,7 +40,8 @@ ONE_THREAD = ["solver.threads=1"]
 INTERPRETED, COMPILED = ["solver.compile=none"], ["solver.compile=real"]
 COLUMN = ["geometry.model=probe", "material.shear_modulus=0.005", "cohesive.preset=none",
           "cohesive.work=1e-4", "cohesive.strength=1e-3", "cohesive.stiffness=1.0",
-          "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02"]
+          "cohesive.shear_ratio=0", "loading.preload=1e-5", "loading.max_step=0.02",
+          "solver.snap_back=follow"]  # the traced snap-back (the cells pin the default jump)
 AXISYM10 = ["geometry.cell=axisym", "mesh.elements_per_radius=10"]
 
 CASES: dict[str, list[str]] = {
