@@ -113,6 +113,7 @@ def _mesh_rows(config, model) -> list[tuple[str, str]]:
     rows += [
         ("elements", f"{s.elements}  (vertices {s.vertices}, surface elements {s.surface_elements})"),
         ("rim size asked", f"{model.rim_size:.4g} mm"),
+        *_band_rows(config),
         ("edge at rim", f"{s.rim_edge_length:.4g} mm (mean)"),
         ("refined surface", f"{s.refined_surface_elements} elements, mean edge "
                             f"{s.mean_edge_length_refined:.4g} mm"),
@@ -120,6 +121,17 @@ def _mesh_rows(config, model) -> list[tuple[str, str]]:
         ("build time", f"{model.build_seconds:.3f} s"),
     ]
     return rows
+
+
+def _band_rows(config) -> list[tuple[str, str]]:
+    m = config.mesh
+    band = m.rim_band(config.geometry, config.material, config.cohesive)
+    preset = f"  (mesh.fidelity = {m.fidelity})" if m.fidelity != "custom" else ""
+    if band is None:
+        return [("rim band", f"none{preset}")] if preset else []
+    inner, outer, size = band[:3]
+    return [("rim band", f"{size * 1e3:.3g} um elements from {inner * 1e3:.3g} um inside to "
+                         f"{outer * 1e3:.3g} um outside the rim{preset}")]
 
 
 def cmd_mesh(args, out=sys.stdout) -> int:
@@ -236,6 +248,8 @@ def _info_row(h) -> dict[str, str]:
     m = h.config.mesh
     mesh = (f"{m.elements_in_cohesive_zone:g}/l" if m.elements_in_cohesive_zone
             else f"{m.elements_per_radius:g}/r")
+    if m.rim_band_elements > 0:
+        mesh += f" band {m.rim_band_elements:g}"
     return {
         "file": h.path, "complete": "yes" if h.complete else "NO",
         "model": model, "cohesive": c.preset if c.preset != "none" else c.law,

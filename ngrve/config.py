@@ -130,6 +130,14 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         fillet is smaller than l: the size rim_fillet / n only within rim_band_core x
         rim_fillet of the rim on both sides, l / n in the rest of the band (resolving a small
         fillet without fillet-sized elements across the whole band).
+    ``fidelity = "custom"``
+        ``"custom"`` (the mesh keys as given) | ``"draft"`` | ``"standard"`` | ``"reference"``
+        (lattice cells): a preset of ``elements_per_radius`` = 10 and a rim band from 0.75 l
+        inside the rim to 1.5 l outside, of ``rim_band_elements`` = 0 / 2 / 8 on the
+        axisymmetric cell and 0 / 2 / 4 on the 3D cells (draft = no band: the default mesh).
+        Their measured errors against the converged references and their times are in README
+        ("Fidelity presets"). A preset's key left at its default takes the preset's value; one
+        set to another value is an error.
     ``interface_order = 0``
         Integer >= 0: order k of the interface quadrature whose points carry the damage
         history (k + 1 points per segment, NGSolve's rule of degree 2k on triangles); 0 =
@@ -224,6 +232,7 @@ Every invalid value raises :class:`~ngrve.errors.ConfigError` whose ``key`` is t
 (e.g. ``geometry.pillar_radius``) and whose one-line message states the allowed values or range.
 """
 
+import dataclasses
 import math
 import os
 import re
@@ -267,6 +276,7 @@ LineSearch = Literal["backtracking", "none"]
 OnUnstable = Literal["jump", "stop"]
 SnapBack = Literal["follow", "jump"]
 MeshBuild = Literal["netgen", "wedge_images"]
+Fidelity = Literal["custom", "draft", "standard", "reference"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
 
@@ -596,6 +606,14 @@ class CohesiveConfig(_Section, BilinearOpenings):
             )
 
 
+# mesh.fidelity: the rim band of each preset, (elements in min(fillet, l) on the axisymmetric
+# cell, on the 3D cells), from 0.75 l inside the rim to 1.5 l outside, 10 elements along the
+# radius elsewhere; measured errors against the converged references in README ("Fidelity")
+FIDELITY_BANDS: Final[dict[str, tuple[int, int]]] = {
+    "draft": (0, 0), "standard": (2, 2), "reference": (8, 4)}
+FIDELITY_BAND_WIDTH: Final[tuple[float, float]] = (0.75, 1.5)  # l inside, outside the rim
+
+
 @dataclass(frozen=True)
 class MeshConfig(_Section):
     """Mesh resolution and element order."""
@@ -614,6 +632,7 @@ class MeshConfig(_Section):
     rim_band_inner: float = field(default=3.0, metadata=_above(0))
     rim_band_outer: float = field(default=6.0, metadata=_above(0))
     rim_band_core: float = field(default=0.0, metadata=_at_least(0))
+    fidelity: Fidelity = "custom"
 
     def rim_band(self, geometry: GeometryConfig, material: MaterialConfig,
                  cohesive: CohesiveConfig) -> tuple[float, float, float, float, float] | None:
@@ -736,6 +755,8 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
 
     def __post_init__(self) -> None:
+        if self.mesh.fidelity != "custom":
+            object.__setattr__(self, "mesh", self._fidelity_mesh())
         if self.mesh.rim_band_elements > 0 and self.geometry.model != "lattice":
             raise ConfigError("mesh.rim_band_elements", "> 0 is built on the lattice cells only so "
                               f"far (geometry.model = \"lattice\"), got {self.geometry.model!r}")
@@ -755,6 +776,28 @@ class Config:
         if self.solver.method == "dynamic" and self.material.density <= 0:
             raise ConfigError("material.density", "must be > 0 kg/mm^3 for solver.method = "
                               f"\"dynamic\", got {self.material.density!r}")
+
+    def _fidelity_mesh(self) -> "MeshConfig":
+        """The mesh section with the keys of its ``fidelity`` preset: a key left at its default
+        takes the preset's value, one set to another value is a conflict."""
+        m = self.mesh
+        if self.geometry.model != "lattice":
+            raise ConfigError("mesh.fidelity", f"{m.fidelity!r} is measured on the lattice cells "
+                              f"only (allowed for geometry.model = {self.geometry.model!r}: custom)")
+        axisym, solid = FIDELITY_BANDS[m.fidelity]
+        n = axisym if self.geometry.cell == "axisym" else solid
+        inner, outer = FIDELITY_BAND_WIDTH
+        preset = {"elements_per_radius": 10.0, "elements_in_cohesive_zone": 0.0,
+                  "rim_band_elements": float(n), "rim_band_core": 0.0}
+        if n > 0:
+            preset.update(rim_band_inner=inner, rim_band_outer=outer)
+        defaults = MeshConfig()
+        for name, value in preset.items():
+            given = getattr(m, name)
+            if given != value and given != getattr(defaults, name):
+                raise ConfigError(f"mesh.{name}", f"conflicts with mesh.fidelity = {m.fidelity!r} "
+                                  f"({value:g}); set mesh.fidelity = \"custom\" to give your own mesh")
+        return dataclasses.replace(m, **preset)
 
     @property
     def E_star(self) -> float:

@@ -39,7 +39,7 @@ def coarser(config: Config) -> tuple[Config, str]:
     else:
         key, value = "elements_per_radius", m.elements_per_radius / 2
     try:
-        coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, **{key: value}))
+        coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, fidelity="custom", **{key: value}))
     except ConfigError as exc:
         raise ConfigError("--error-estimate", f"the coarser level (mesh.{key} = {value:g}) is not a "
                           f"valid mesh ({exc}); refine mesh.{key} first") from None

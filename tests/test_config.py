@@ -525,3 +525,36 @@ def test_rim_band_core_sizes():
     assert band(0.0005, 0.0)[2:] == pytest.approx((0.000125, 0.0, 0.000125))
     assert band(0.0, 3.0)[2:] == pytest.approx((l / 4, 0.0, l / 4), rel=1e-3)
     assert band(0.010, 3.0)[2:] == pytest.approx((l / 4, 0.0, l / 4), rel=1e-3)
+
+
+@pytest.mark.parametrize("cell, bands", [("axisym", (0, 2, 8)), ("wedge", (0, 2, 4)), ("periodic", (0, 2, 4))])
+def test_fidelity_presets_set_the_rim_band(cell, bands):
+    """mesh.fidelity = draft / standard / reference: 10 elements along the radius and a rim band
+    of 0 / 2 / 8 (axisym) or 0 / 2 / 4 (3D cells) elements from 0.75 l inside to 1.5 l outside;
+    the resolved config round-trips through TOML; custom leaves the keys as given."""
+    for fidelity, n in zip(("draft", "standard", "reference"), bands):
+        c = load_config(None, [f"geometry.cell={cell}", f"mesh.fidelity={fidelity}"])
+        m = c.mesh
+        assert (m.elements_per_radius, m.rim_band_elements, m.elements_in_cohesive_zone) == (10, n, 0)
+        if n:
+            assert (m.rim_band_inner, m.rim_band_outer) == (0.75, 1.5)
+        assert Config.from_toml(c.to_toml()) == c
+    custom = load_config(None, [f"geometry.cell={cell}", "mesh.rim_band_elements=3"]).mesh
+    assert (custom.fidelity, custom.rim_band_elements, custom.rim_band_inner) == ("custom", 3, 3.0)
+
+
+def test_fidelity_conflicts_name_the_key():
+    with pytest.raises(ConfigError) as err:
+        load_config(None, ["mesh.fidelity=standard", "mesh.rim_band_elements=3"])
+    assert err.value.key == "mesh.rim_band_elements" and "custom" in err.value.message
+    with pytest.raises(ConfigError) as err:
+        load_config(None, ["mesh.fidelity=draft", "mesh.elements_per_radius=6"])
+    assert err.value.key == "mesh.elements_per_radius"
+    with pytest.raises(ConfigError) as err:
+        load_config(None, ["mesh.fidelity=standard", "geometry.model=probe"])
+    assert err.value.key == "mesh.fidelity" and "lattice" in err.value.message
+    with pytest.raises(ConfigError) as err:
+        load_config(None, ["mesh.fidelity=fine"])
+    assert err.value.key == "mesh.fidelity"
+    # a preset's own values may be repeated
+    assert load_config(None, ["mesh.fidelity=standard", "mesh.rim_band_elements=2"]).mesh.rim_band_elements == 2

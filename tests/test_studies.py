@@ -227,22 +227,24 @@ def test_richardson_recovers_a_power_law():
 
 
 def test_speed_accuracy_fast():
-    """Axisymmetric P2 at 10, 20, 40 el/r and the wedge at 4 (about 60 s). The family is not yet
-    asymptotic (its differences grow), so its reference is the finest rim-band run stored in
-    studies/data/references.json, at half the finest element here: the errors against it fall
-    with the mesh (measured 1.42%, 1.08%, 0.30%), every run lies on the side the family comes
-    from (above), and the chart is drawn (wall times are figures, not asserted)."""
+    """Axisymmetric P2 at 10, 20, 40 el/r, the standard preset (band 2) and the wedge at 4 el/r
+    (about 60 s), against the converged references stored in studies/data/references.json: the
+    uniform family's errors fall with the mesh (measured 1.42%, 1.08%, 0.31%) from above; the
+    standard preset is within its claimed 0.3% (measured 0.05%) and on the Pareto front (it
+    beats 40 el/r on both counts); the chart is drawn (wall times are figures, not asserted)."""
     study = _load("speed_accuracy")
     report = study.main(["--fast"])
-    ax = sorted((r for r in report["rows"] if r["cell"] == "axisym"), key=lambda r: r["n"])
     assert all(r["finished"] for r in report["rows"])
-    ref, p, how = report["references"]["axisym P2"]
-    assert p is None and "not" in how  # differences that grow give no extrapolation
-    stored, _, _ = report["references"]["axisym stored"]
-    assert stored == study.stored_reference("axisym_nominal_rim_band")
+    ref, bar = report["references"]["axisym"]
+    assert (ref, bar) == study.fidelity_reference("axisym")
+    ax = sorted((r for r in report["rows"] if r["cell"] == "axisym" and r["family"] == "uniform"),
+                key=lambda r: r["n"])
     errors = [r["error"] for r in ax]
     assert errors[0] > errors[1] > errors[2] > 0
-    assert all(r["pull_off_force"] > stored for r in ax)
+    assert all(r["pull_off_force"] > ref for r in ax)
+    standard = next(r for r in report["rows"] if r["preset"] == "standard" and r["cell"] == "axisym")
+    assert standard["error"] < 0.003 + bar / ref
+    assert standard in report["pareto"] and ax[2] not in report["pareto"]
     assert (pathlib.Path(STUDIES) / "out" / "speed_accuracy.png").stat().st_size > 5000
 
 

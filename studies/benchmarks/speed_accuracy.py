@@ -1,26 +1,29 @@
-"""Speed against accuracy for the nominal pull-off: which model to pick for a given error.
+"""Speed against accuracy for the nominal pull-off: which model and mesh to pick for a given error.
 
-    python studies/benchmarks/speed_accuracy.py [--fast]
+    python studies/benchmarks/speed_accuracy.py [--fast] [--reuse]
 
 Configuration 5 with czm3 (gap reading), default solver, one run at a time on all cores (the
-wall times are this machine's). Models: the wedge cell (exact, 1/12 pillar) at 4, 5, 6, 7.071,
-8, 10, 14.142 and 20 elements along the pillar radius (5, 7.071, 10, 14.142, 20 grow by sqrt 2),
-the triangle (1/2 pillar, the paper's RVE) and periodic (one pillar) cells at 4 (same force per
-pillar, more DOFs: what the exact symmetry cell saves), and the axisymmetric cell of equal area
-(an approximation) at 5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements.
+wall times are this machine's). Models and meshes:
 
-References by Richardson extrapolation from each family's three finest levels that grow by one
-ratio q (sqrt 2 or 2), F_ref = F_3 + (F_3 - F_2) / (q^p - 1), p = log_q((F_1 - F_2) / (F_2 - F_3))
-(when the differences shrink monotonically with p >= MIN_ORDER = 0.5; otherwise the finest run
-is the reference and the table says so): the hexagonal cells share the wedge's (exact cells:
-the same force per pillar up to their own meshes' error), the axisymmetric cell has its own,
-and its distance from the hexagonal reference is the error of the axisymmetric approximation.
-Where the axisymmetric family gives no extrapolation, its reference is the finest rim-band run
-stored in studies/data/references.json (``axisym_nominal_rim_band``, 0.875 um elements at the
-rim, finer than any run here), not the finest run of the family itself (which would have no
-error by construction). Errors are |F - F_ref| / F_ref. Writes studies/out/speed_accuracy.md and
-speed_accuracy.png (error against wall time; wall time against DOFs).
-``--fast`` (CI): axisymmetric P2 at 10, 20, 40 and the wedge at 4.
+- ``uniform``: n elements along the pillar radius, no rim band: the wedge cell (exact, 1/12
+  pillar) at 4, 5, 6, 7.071, 8 and 10 (5, 7.071, 10 grow by sqrt 2), the triangle
+  (1/2 pillar, the paper's RVE) and periodic (one pillar) cells at 4 (same force per pillar,
+  more DOFs: what the exact symmetry cell saves), the axisymmetric cell of equal area (an
+  approximation) at 5, 10, 20, 40 with P2/P1 and at 5, 10, 20 with P3/P2 elements;
+- ``band``: 10 el/r and the rim band of the fidelity presets (n elements in min(fillet, l) from
+  0.75 l inside to 1.5 l outside the rim): axisym n = 1, 2, 4, 8, 16, wedge n = 1, 2, 4.
+
+The rows of the ``mesh.fidelity`` presets are marked (draft = uniform 10, standard = band 2,
+reference = band 8 on the axisymmetric cell and band 4 on the 3D cells). Errors are |F / F_ref -
+1| against the converged references stored in studies/data/references.json
+(``fidelity_references``): the hexagonal cells (wedge, triangle, periodic) share the wedge's,
+the axisymmetric cell has its own, and its distance from the hexagonal one is the error of the
+axisymmetric approximation. Each uniform family's own Richardson estimate (from its three finest
+levels that grow by one ratio, when the differences shrink monotonically with an observed order
+of at least MIN_ORDER) is listed for comparison. The Pareto front (no other run both faster and
+more accurate) is marked. Writes studies/out/speed_accuracy.md and speed_accuracy.png (error
+against wall time; wall time against DOFs).
+``--fast`` (CI): axisymmetric P2 at 10, 20, 40 el/r and band 2, and the wedge at 4 el/r.
 """
 
 from __future__ import annotations
@@ -31,46 +34,73 @@ import math
 import pathlib
 import time
 
-from ngrve.config import load_config
+from ngrve.config import FIDELITY_BAND_WIDTH, FIDELITY_BANDS, load_config
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
-WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10, round(10 * math.sqrt(2), 3), 20)
-FULL = ([("wedge", 2, n) for n in WEDGE_LEVELS]
-        + [("triangle", 2, 4), ("periodic", 2, 4)]
-        + [("axisym", 2, n) for n in (5, 10, 20, 40)] + [("axisym", 3, n) for n in (5, 10, 20)])
-FAST = [("axisym", 2, n) for n in (10, 20, 40)] + [("wedge", 2, 4)]
+WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10)
+FULL = ([("uniform", "wedge", 2, n) for n in WEDGE_LEVELS]
+        + [("uniform", "triangle", 2, 4), ("uniform", "periodic", 2, 4)]
+        + [("uniform", "axisym", 2, n) for n in (5, 10, 20, 40)]
+        + [("uniform", "axisym", 3, n) for n in (5, 10, 20)]
+        + [("band", "axisym", 2, n) for n in (1, 2, 4, 8, 16)]
+        + [("band", "wedge", 2, n) for n in (1, 2, 4)])
+FAST = [("uniform", "axisym", 2, n) for n in (10, 20, 40)] + [("band", "axisym", 2, 2), ("uniform", "wedge", 2, 4)]
 REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "data" / "references.json"
-STORED_AXISYM = "axisym_nominal_rim_band"
 
 
-def stored_reference(name: str) -> float:
-    """A pull-off (N per pillar) stored in studies/data/references.json."""
-    return float(json.loads(REFERENCES.read_text())[name]["pull_off_force"])
+def fidelity_reference(cell: str) -> tuple[float, float]:
+    """(value, error bar) in N per pillar of the converged nominal pull-off of ``cell``'s kind
+    ("axisym", or the hexagonal cells: the wedge's), studies/data/references.json."""
+    ref = json.loads(REFERENCES.read_text())["fidelity_references"]["axisym" if cell == "axisym" else "wedge"]
+    return float(ref["value"]), float(ref["error_bar"])
 
 
-def run(cell: str, order: int, n: int, reuse: bool = False) -> dict:
+def preset_of(family: str, cell: str, order: int, n: float) -> str:
+    """The mesh.fidelity preset a case is, or ""."""
+    if order != 2:
+        return ""
+    for name, bands in FIDELITY_BANDS.items():
+        band = bands[0] if cell == "axisym" else bands[1]
+        if (family, n) == (("uniform", 10) if band == 0 else ("band", band)):
+            return name
+    return ""
+
+
+def run(family: str, cell: str, order: int, n: float, reuse: bool = False) -> dict:
     folder = OUT / "speed_accuracy"
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{cell}-p{order}-{n}.h5"
-    config = load_config(None, [f"geometry.cell={cell}", f"mesh.order={order}",
-                                f"mesh.elements_per_radius={n}", "output.snapshot_every=0",
-                                f"output.file={path}"])
+    if family == "uniform":
+        path = folder / f"{cell}-p{order}-{n:g}.h5"
+        mesh = [f"mesh.order={order}", f"mesh.elements_per_radius={n}"]
+    else:
+        path = folder / f"{cell}-band{n:g}.h5"
+        inner, outer = FIDELITY_BAND_WIDTH
+        mesh = [f"mesh.rim_band_elements={n}", f"mesh.rim_band_inner={inner}", f"mesh.rim_band_outer={outer}"]
+    config = load_config(None, [f"geometry.cell={cell}", *mesh, "output.snapshot_every=0", f"output.file={path}"])
+    row = {"family": family, "cell": cell, "order": order, "n": n, "preset": preset_of(family, cell, order, n)}
     if reuse and path.exists() and (h := open_history(path)).complete:
         s = h.summary
         reason = s.get("reason", "")
         reason = reason.decode() if isinstance(reason, bytes) else str(reason)
-        return {"cell": cell, "order": order, "n": n, "dofs": int(s["dofs"]),
-                "pull_off_force": h.pull_off_force, "finished": reason == "separated", "reason": reason,
-                "steps": int(s["steps"]), "newton": int(s["newton_iterations"]),
-                "factorizations": int(s["factorizations"]), "wall": float(s["wall_time_total"])}
+        return row | {"dofs": int(s["dofs"]), "pull_off_force": h.pull_off_force, "finished": reason == "separated",
+                      "reason": reason, "steps": int(s["steps"]), "newton": int(s["newton_iterations"]),
+                      "factorizations": int(s["factorizations"]), "wall": float(s["wall_time_total"])}
     t0 = time.perf_counter()
     sim = simulate(config)
     r = sim.result
-    return {"cell": cell, "order": order, "n": n, "dofs": sim.dofs, "pull_off_force": r.pull_off_force,
-            "finished": r.completed, "reason": r.reason, "steps": r.steps, "newton": r.newton_iterations,
-            "factorizations": r.factorizations, "wall": time.perf_counter() - t0}
+    return row | {"dofs": sim.dofs, "pull_off_force": r.pull_off_force, "finished": r.completed, "reason": r.reason,
+                  "steps": r.steps, "newton": r.newton_iterations, "factorizations": r.factorizations,
+                  "wall": time.perf_counter() - t0}
+
+
+def pareto(rows: list[dict]) -> list[dict]:
+    """The finished rows that no other finished row beats on both wall time and error."""
+    ok = [r for r in rows if r["finished"]]
+    return sorted((r for r in ok if not any(o["wall"] <= r["wall"] and o["error"] <= r["error"]
+                                            and (o["wall"], o["error"]) != (r["wall"], r["error"]) for o in ok)),
+                  key=lambda r: r["wall"])
 
 
 # the lowest observed order taken for an extrapolation: the pull-off converges at least as fast
@@ -111,35 +141,28 @@ def main(argv=None) -> dict:
     rows = [run(*case, reuse=args.reuse) for case in (FAST if args.fast else FULL)]
     wall = time.perf_counter() - t0
     ok = [r for r in rows if r["finished"]]
-    refs = {}
-    hexagonal = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "wedge" and r["order"] == 2]
-    refs["hexagonal"] = richardson(hexagonal) if hexagonal else (math.nan, None, "none")
-    for order in (2, 3):
-        levels = [(r["n"], r["pull_off_force"]) for r in ok if r["cell"] == "axisym" and r["order"] == order]
-        if levels:
-            refs[f"axisym P{order}"] = richardson(levels)
-    # the axisymmetric reference: a Richardson estimate (P3 preferred), else the stored rim-band run
-    extrapolated = [k for k in ("axisym P3", "axisym P2") if k in refs and refs[k][1] is not None]
-    if extrapolated:
-        ax_key = extrapolated[0]
-    else:
-        ax_key = "axisym stored"
-        refs[ax_key] = (stored_reference(STORED_AXISYM), None,
-                        f"studies/data/references.json: {STORED_AXISYM}")
-    ax_ref = refs[ax_key][0]
+    refs = {"hexagonal": fidelity_reference("wedge"), "axisym": fidelity_reference("axisym")}
+    families = {}
+    for r in ok:
+        if r["family"] == "uniform":
+            families.setdefault(f"{r['cell']} P{r['order']}", []).append((r["n"], r["pull_off_force"]))
+    extrapolations = {k: richardson(v) for k, v in families.items() if len(v) >= 3}
     for r in rows:
-        ref = ax_ref if r["cell"] == "axisym" else refs["hexagonal"][0]
+        ref = refs["axisym" if r["cell"] == "axisym" else "hexagonal"][0]
         r["error"] = abs(r["pull_off_force"] / ref - 1) if r["finished"] else math.nan
-        r["error_vs_hexagonal"] = abs(r["pull_off_force"] / refs["hexagonal"][0] - 1)
-    lines = ["| cell | order | el/r | DOFs | pull-off (mN) | error vs its reference | vs hexagonal reference "
-             "| steps | Newton | factorisations | wall s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        r["error_vs_hexagonal"] = abs(r["pull_off_force"] / refs["hexagonal"][0] - 1) if r["finished"] else math.nan
+    front = pareto(rows)
+    lines = ["| cell | mesh | preset | DOFs | pull-off (mN) | error vs its reference | vs hexagonal reference "
+             "| steps | Newton | factorisations | wall s | Pareto |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['cell']} | P{r['order']} | {r['n']:g} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
+        mesh = f"P{r['order']} {r['n']:g} el/r" if r["family"] == "uniform" else f"band {r['n']:g}"
+        lines.append(f"| {r['cell']} | {mesh} | {r['preset']} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
                      f"{100 * r['error']:.2f}% | {100 * r['error_vs_hexagonal']:.2f}% | {r['steps']} | "
-                     f"{r['newton']} | {r['factorizations']} | {r['wall']:.1f} |")
-    lines += [""] + [f"- reference {k}: {1e3 * v[0]:.5f} mN ({v[2]})" for k, v in refs.items()]
-    lines.append(f"- the axisymmetric rows are measured against the {ax_key} reference")
-    lines += [f"- not finished: {r['cell']} P{r['order']} {r['n']} el/r ({r['reason']})" for r in rows if not r["finished"]]
+                     f"{r['newton']} | {r['factorizations']} | {r['wall']:.1f} | {'yes' if r in front else ''} |")
+    lines += [""] + [f"- reference {k}: {1e3 * v[0]:.5f} +- {1e3 * v[1]:.5f} mN (studies/data/references.json, "
+                     f"fidelity_references)" for k, v in refs.items()]
+    lines += [f"- {k} family's own estimate: {1e3 * v[0]:.5f} mN ({v[2]})" for k, v in extrapolations.items()]
+    lines += [f"- not finished: {r['cell']} {r['family']} {r['n']:g} ({r['reason']})" for r in rows if not r["finished"]]
     if len(ok) > 2:
         import numpy as np
 
@@ -152,36 +175,41 @@ def main(argv=None) -> dict:
     text = "\n".join(lines)
     print(text)
     OUT.mkdir(exist_ok=True)
-    figure(rows)
+    figure(rows, front)
     (OUT / "speed_accuracy.md").write_text(
         "# Speed against accuracy (nominal pull-off, czm3)\n\n"
         + (f"{len(rows)} runs, {sum(r['wall'] for r in rows):.0f} s in all (figures from their histories), "
            "run one at a time." if args.reuse else f"{len(rows)} runs in {wall:.0f} s, one at a time.")
         + f"{' Fast mode.' if args.fast else ''}\n\n{text}\n\n![chart](speed_accuracy.png)\n")
-    return {"rows": rows, "references": refs, "cost_exponent": slope, "wall": wall}
+    return {"rows": rows, "references": refs, "extrapolations": extrapolations, "pareto": front,
+            "cost_exponent": slope, "wall": wall}
 
 
-def figure(rows) -> None:
+def figure(rows, front) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    groups = sorted({(r["cell"], r["order"]) for r in rows})
-    for cell, order in groups:
-        sel = sorted((r for r in rows if (r["cell"], r["order"]) == (cell, order) and r["finished"]),
-                     key=lambda r: r["n"])
+    groups = sorted({(r["family"], r["cell"], r["order"]) for r in rows})
+    for family, cell, order in groups:
+        sel = sorted((r for r in rows if (r["family"], r["cell"], r["order"]) == (family, cell, order)
+                      and r["finished"]), key=lambda r: r["n"])
         if not sel:
             continue
-        label = f"{cell} P{order}"
-        a1.plot([r["wall"] for r in sel], [max(100 * r["error"], 1e-4) for r in sel], "o-", label=label)
+        label = f"{cell} P{order}" if family == "uniform" else f"{cell} band"
+        a1.plot([r["wall"] for r in sel], [max(100 * r["error"], 1e-3) for r in sel], "o-", label=label)
         for r in sel:
-            a1.annotate(f"{r['n']:g}", (r["wall"], max(100 * r["error"], 1e-4)), fontsize=7)
+            a1.annotate(r["preset"] or f"{r['n']:g}", (r["wall"], max(100 * r["error"], 1e-3)), fontsize=7)
         a2.plot([r["dofs"] for r in sel], [r["wall"] for r in sel], "o-", label=label)
+    if front:
+        a1.plot([r["wall"] for r in front], [max(100 * r["error"], 1e-3) for r in front], "k--", lw=0.8,
+                label="Pareto front")
+        a1.plot([r["wall"] for r in front], [max(100 * r["error"], 1e-3) for r in front], "ko", mfc="none", ms=10)
     a1.set_xscale("log"); a1.set_yscale("log")
-    a1.set_xlabel("wall time (s)"); a1.set_ylabel("error of the pull-off vs reference (%)")
-    a1.set_title("accuracy against cost (labels: el/r)")
+    a1.set_xlabel("wall time (s)"); a1.set_ylabel("error of the pull-off vs converged reference (%)")
+    a1.set_title("accuracy against cost (labels: el/r, band n or preset)")
     a2.set_xscale("log"); a2.set_yscale("log")
     a2.set_xlabel("DOFs"); a2.set_ylabel("wall time (s)"); a2.set_title("cost of one run")
     for a in (a1, a2):
