@@ -18,7 +18,7 @@ from ngrve.simulate import simulate
 REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "studies" / "data" / "references.json"
 # |error| bounds (relative) claimed in README, by cell and preset
 CLAIMS = {"axisym": {"draft": 0.015, "standard": 0.003, "reference": 0.0005},
-          "wedge": {"draft": 0.01, "standard": 0.003}}
+          "wedge": {"draft": 0.01, "standard": 0.003, "reference": 0.003}}
 
 
 def _reference(cell: str) -> tuple[float, float]:
@@ -43,7 +43,8 @@ def test_axisym_presets_keep_their_claims(fidelity):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cell, fidelity", [("axisym", "reference"), ("wedge", "draft"), ("wedge", "standard")])
+@pytest.mark.parametrize("cell, fidelity", [("axisym", "reference"), ("wedge", "draft"), ("wedge", "standard"),
+                                                  ("wedge", "reference")])
 def test_presets_keep_their_claims(cell, fidelity):
     error = _error(cell, fidelity)
     value, bar = _reference(cell)

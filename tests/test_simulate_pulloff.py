@@ -171,6 +171,19 @@ def test_axisym_pull_off_does_not_depend_on_the_grip_step():
     assert fine.pull_off_force == pytest.approx(coarse.pull_off_force, rel=1e-3)
 
 
+def test_nominal_axisym_counts():
+    """Counts, not times (issue 17), on one thread: the nominal axisymmetric cell at 10 el/r
+    takes at most 100 factorisations (measured 98, 86 accepted steps), and jumping its
+    snap-back (the default) costs at most 60% of the Newton iterations of tracing it to
+    separation (measured 623 against 1116) for the same pull-off, bitwise."""
+    jumped, traced = (_run("geometry.cell=axisym", "solver.threads=1", f"solver.snap_back={mode}").result
+                      for mode in ("jump", "follow"))
+    assert jumped.completed and traced.completed
+    assert jumped.factorizations <= 100
+    assert jumped.newton_iterations <= 0.6 * traced.newton_iterations
+    assert jumped.pull_off_force == traced.pull_off_force
+
+
 def test_run_writes_history(tmp_path):
     out = tmp_path / "run.h5"
     sim = simulate(load_config(None, ["geometry.cell=axisym", "mesh.elements_per_radius=8",
