@@ -124,14 +124,14 @@ def _mesh_rows(config, model) -> list[tuple[str, str]]:
 
 
 def _band_rows(config) -> list[tuple[str, str]]:
-    m = config.mesh
-    band = m.rim_band(config.geometry, config.material, config.cohesive)
+    from .meshing import rim_band
+
+    m, band = config.mesh, rim_band(config)
     preset = f"  (mesh.fidelity = {m.fidelity})" if m.fidelity != "custom" else ""
     if band is None:
         return [("rim band", f"none{preset}")] if preset else []
-    inner, outer, size = band[:3]
-    return [("rim band", f"{size * 1e3:.3g} um elements from {inner * 1e3:.3g} um inside to "
-                         f"{outer * 1e3:.3g} um outside the rim{preset}")]
+    return [("rim band", f"{band.size * 1e3:.3g} um elements from {band.inner * 1e3:.3g} um inside "
+                         f"to {band.outer * 1e3:.3g} um outside the rim{preset}")]
 
 
 def cmd_mesh(args, out=sys.stdout) -> int:

@@ -446,8 +446,7 @@ class Protocol:
                     st.reason = f"path-following steps collapsed at d = {st.d:.6g} mm ({result.reason})"
                     return
                 log.info("path-following stalled at d = %.6g mm (%s); trying a jump", st.d, result.reason)
-                st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
-                self._start_jump()
+                self._jump_off_path()
             return
         with self._clock():
             figures = p.state()
@@ -467,11 +466,9 @@ class Protocol:
             # the path turns back well past its peak: unstable under grip control, which jumps
             log.info("snap-back at d = %.6g mm, force %.3g of the peak: jumping", st.d,
                      st.force / st.peak_f)
-            st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
-            self._start_jump()
-            self._accepted(rec)
-            return
-        st.tau *= self._growth(result, change)
+            self._jump_off_path()
+        else:
+            st.tau *= self._growth(result, change)
         self._accepted(rec)
 
     # --- what the phases share ---------------------------------------------------------------
@@ -490,6 +487,13 @@ class Protocol:
     def _reject(self, saved) -> None:
         self.problem.restore(saved)
         self.st.rejected += 1
+
+    def _jump_off_path(self) -> None:
+        """Leave path-following (back to displacement control, the constraint dropped) and jump
+        from the last accepted state."""
+        st = self.st
+        st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
+        self._start_jump()
 
     def _start_jump(self) -> None:
         """Jump from the last accepted state. Where its force is the largest so far (the path

@@ -29,6 +29,7 @@ against wall time; wall time against DOFs).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -57,13 +58,12 @@ def fidelity_reference(cell: str) -> tuple[float, float]:
     return float(ref["value"]), float(ref["error_bar"])
 
 
-def preset_of(family: str, cell: str, order: int, n: float) -> str:
-    """The mesh.fidelity preset a case is, or ""."""
-    if order != 2:
-        return ""
-    for name, bands in FIDELITY_BANDS.items():
-        band = bands[0] if cell == "axisym" else bands[1]
-        if (family, n) == (("uniform", 10) if band == 0 else ("band", band)):
+def preset_of(config) -> str:
+    """The mesh.fidelity preset whose mesh ``config`` has, or "" (the presets' one home is
+    :mod:`ngrve.config`)."""
+    for name in FIDELITY_BANDS:
+        preset = load_config(None, [f"geometry.cell={config.geometry.cell}", f"mesh.fidelity={name}"]).mesh
+        if dataclasses.replace(preset, fidelity="custom") == config.mesh:
             return name
     return ""
 
@@ -79,7 +79,7 @@ def run(family: str, cell: str, order: int, n: float, reuse: bool = False) -> di
         inner, outer = FIDELITY_BAND_WIDTH
         mesh = [f"mesh.rim_band_elements={n}", f"mesh.rim_band_inner={inner}", f"mesh.rim_band_outer={outer}"]
     config = load_config(None, [f"geometry.cell={cell}", *mesh, "output.snapshot_every=0", f"output.file={path}"])
-    row = {"family": family, "cell": cell, "order": order, "n": n, "preset": preset_of(family, cell, order, n)}
+    row = {"family": family, "cell": cell, "order": order, "n": n, "preset": preset_of(config)}
     if reuse and path.exists() and (h := open_history(path)).complete:
         s = h.summary
         reason = s.get("reason", "")
