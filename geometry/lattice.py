@@ -141,3 +141,77 @@ def plane_cell(kind: str, pitch: float) -> PlaneCell:
     else:
         raise ValueError(f"cell: unknown kind {kind!r} (allowed: {', '.join(CELL_KINDS)})")
     return PlaneCell(kind, p, vertices, sectors, fraction)
+
+
+# --- the lattice under a probe ---------------------------------------------------------------
+PROBE_PLACEMENTS = ("pillar", "centroid")
+
+
+def placement_sector(placement: str) -> float:
+    """Angle (rad) of the exact symmetry sector of a probe whose apex lies over a pillar centre
+    (``"pillar"``: the point group 6mm, a 30-degree sector, 1/12) or over the centroid of three
+    pillars (``"centroid"``: 3m, a 60-degree sector, 1/6). Other placements have less symmetry:
+    over the midpoint of two neighbours 2mm (a quarter), anywhere else on a mirror line one
+    mirror (a half), in general none (the whole probe)."""
+    if placement == "pillar":
+        return math.pi / 6
+    if placement == "centroid":
+        return math.pi / 3
+    raise ValueError(f"placement: unknown {placement!r} (allowed: {', '.join(PROBE_PLACEMENTS)})")
+
+
+def apex_to_pillar(pitch: float, pillar_radius: float, placement: str) -> float:
+    """Distance (mm) from the probe's apex to the nearest pillar rim (0 over a pillar: the apex
+    is on its top; p / sqrt(3) - r over a centroid)."""
+    placement_sector(placement)
+    return 0.0 if placement == "pillar" else pitch / SQRT3 - pillar_radius
+
+
+def probe_lattice(pitch: float, placement: str, radius: float) -> tuple[tuple[float, float], ...]:
+    """Pillar centres (mm) within ``radius`` of the probe's apex at the origin, nearest first, in
+    the frame of its symmetry sector {0 <= theta <= :func:`placement_sector`}, whose sides are
+    mirror lines of the lattice: over a pillar, the lattice as it is (mirrors at 0 and 30
+    degrees); over a centroid, the lattice shifted by the centroid (a1 + a2) / 3 and turned by
+    -30 degrees (its mirrors at 30, 90, 150 degrees go to 0, 60, 120)."""
+    placement_sector(placement)
+    a1, a2 = lattice_vectors(pitch)
+    if placement == "pillar":
+        shift, turn = (0.0, 0.0), 0.0
+    else:
+        shift, turn = ((a1[0] + a2[0]) / 3, (a1[1] + a2[1]) / 3), -math.pi / 6
+    c, s = math.cos(turn), math.sin(turn)
+    n = int(radius / pitch * 2 / SQRT3) + 2
+    out = []
+    for i in range(-n, n + 1):
+        for j in range(-n, n + 1):
+            x = i * a1[0] + j * a2[0] - shift[0]
+            y = i * a1[1] + j * a2[1] - shift[1]
+            x, y = c * x - s * y, s * x + c * y
+            if math.hypot(x, y) <= radius:
+                out.append((x, y))
+    out.sort(key=lambda q: (round(math.hypot(*q), 12), math.atan2(q[1], q[0])))
+    return tuple(out)
+
+
+def sector_distance(point: tuple[float, float], angle: float) -> float:
+    """Distance (mm) from ``point`` to the sector {0 <= theta <= angle} of the plane (angle <= pi)."""
+    x, y = point
+    theta = math.atan2(y, x)
+    if 0.0 <= theta <= angle:
+        return 0.0
+    best = math.inf
+    for ex, ey in ((1.0, 0.0), (math.cos(angle), math.sin(angle))):
+        t = x * ex + y * ey
+        best = min(best, math.hypot(x, y) if t <= 0 else math.hypot(x - t * ex, y - t * ey))
+    return best
+
+
+def sector_centres(pitch: float, placement: str, radius: float,
+                   reach: float) -> tuple[tuple[float, float], ...]:
+    """The centres of :func:`probe_lattice` within ``radius`` + ``reach`` of the apex and within
+    ``reach`` of the symmetry sector: the pillars that a point of the sector within ``radius``
+    of the apex can be nearest to when ``reach`` >= p / sqrt(3) (the circumradius of a pillar's
+    Voronoi hexagon), or whose discs of radius ``reach`` meet that part of the sector."""
+    angle = placement_sector(placement)
+    return tuple(q for q in probe_lattice(pitch, placement, radius + reach)
+                 if sector_distance(q, angle) <= reach)

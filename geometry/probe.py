@@ -10,6 +10,15 @@ element size h) and ``interface_outer``. Both are adhesive surfaces (names: :mod
   ``interface_outer``, ``grip``, ``axis``; and the inner edge r = rho, z > z(rho).
 - ``quarter``: the quarter cap x, y >= 0 with mirror faces ``symmetry_0`` (x = 0, normal -x) and
   ``symmetry_1`` (y = 0, normal -y).
+- ``sector``: the sector 0 <= theta <= alpha of the cap (alpha = ``sector_angle``, 30 or 60
+  degrees: the symmetry sector of a pillar lattice under the apex,
+  :func:`geometry.lattice.placement_sector`), mirror faces ``symmetry_0`` (y = 0, normal -y) and
+  ``symmetry_1`` (theta = alpha, normal (-sin alpha, cos alpha, 0)). With ``rings`` (a probe on
+  pillars) the curved surface is also cut by the vertical cylinders of radii ``rings.cuts``
+  about each pillar centre of ``rings.centres`` (reference positions: the incompressible
+  substrate's surface points move little sideways under normal load), and the part inside cut k
+  (the pillar top, the rim's collar or band) gets its size ``rings.sizes[k]``; the rest of the
+  contact zone gets ``rings.between``.
 
 The grip face is the disc of radius sqrt(H (2 R - H)) (:func:`grip_radius`, the one home of that
 formula). Netgen is imported only to build or mesh a shape: importing this module does not load it.
@@ -23,14 +32,28 @@ from dataclasses import dataclass, field
 from .names import AXIS, GRIP, INTERFACE_CONTACT, INTERFACE_OUTER, symmetry_name
 from .sizing import maxh
 
-PROBE_SYMMETRIES = ("axisym", "quarter")
+PROBE_SYMMETRIES = ("axisym", "quarter", "sector")
 _TOL = 1e-9
+_SEAM = 97.0  # degrees
 
 
 def grip_radius(radius: float, height: float) -> float:
     """Radius (mm) of the grip face z = H of the cap of height H of a sphere of radius R (mm),
     sqrt(H (2 R - H))."""
     return math.sqrt(height * (2 * radius - height))
+
+
+@dataclass(frozen=True)
+class PillarRings:
+    """Refinement of a probe's contact zone at the pillar rims: pillar ``centres`` (x, y) (mm),
+    the radii ``cuts`` (mm, increasing) about each centre with the element size ``sizes`` (mm)
+    of the disc or ring that ends at each, and the size ``between`` (mm) of the contact zone
+    between them (:func:`geometry.cells.rim_rings` gives cuts and sizes)."""
+
+    centres: tuple[tuple[float, float], ...]
+    cuts: tuple[float, ...]
+    sizes: tuple[float, ...]
+    between: float
 
 
 @dataclass(frozen=True)
@@ -45,10 +68,15 @@ class ProbeGeometry:
     max_size: float
     grading: float
     symmetry_normals: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    sector_angle: float = 0.0  # rad, sector symmetry only
+    rings: PillarRings | None = None
 
     @property
     def fraction(self) -> float:
-        """Part of the whole probe the model holds (1 for axisym, 1/4 for quarter)."""
+        """Part of the whole probe the model holds (1 for axisym, 1/4 for quarter, alpha / 2 pi
+        for a sector of angle alpha)."""
+        if self.symmetry == "sector":
+            return self.sector_angle / (2 * math.pi)
         return 1.0 if self.symmetry == "axisym" else 0.25
 
     @property
@@ -65,8 +93,10 @@ class ProbeGeometry:
 
 
 def probe(symmetry: str, radius: float, height: float, contact_radius: float,
-          contact_size: float, max_size: float = 0.0, grading: float = 0.3) -> ProbeGeometry:
-    """Build the probe cap; ``max_size`` 0 picks height / 4."""
+          contact_size: float, max_size: float = 0.0, grading: float = 0.3,
+          sector_angle: float = math.pi / 6, rings: PillarRings | None = None) -> ProbeGeometry:
+    """Build the probe cap; ``max_size`` 0 picks height / 4; ``sector_angle`` (rad) and
+    ``rings`` for ``symmetry = "sector"`` only."""
     for name, value in (("radius", radius), ("height", height), ("contact_radius", contact_radius),
                         ("contact_size", contact_size)):
         if not value > 0:
@@ -78,6 +108,16 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
         raise ValueError(f"contact_radius: must be below the grip radius {grip:.6g} mm, "
                          f"got {contact_radius}")
     max_size = max_size or max(contact_size, height / 4)
+    if rings is not None and symmetry != "sector":
+        raise ValueError(f"rings: need symmetry 'sector', got {symmetry!r}")
+    if symmetry == "sector":
+        if not 0 < sector_angle <= math.pi / 3 + _TOL:
+            raise ValueError(f"sector_angle: must be in (0, pi/3] rad, got {sector_angle}")
+        shape = _sector(radius, height, contact_radius, contact_size, sector_angle, rings)
+        normals = {symmetry_name(0): (0.0, -1.0, 0.0),
+                   symmetry_name(1): (-math.sin(sector_angle), math.cos(sector_angle), 0.0)}
+        return ProbeGeometry(symmetry, 3, shape, radius, height, contact_radius, contact_size,
+                             max_size, grading, normals, sector_angle, rings)
     if symmetry == "axisym":
         shape, normals = _axisym(radius, height, contact_radius, contact_size), {}
     elif symmetry == "quarter":
@@ -135,4 +175,59 @@ def _quarter(R: float, H: float, rho: float, h: float):
             face.name = INTERFACE_CONTACT if inside else INTERFACE_OUTER
             if inside:
                 face.maxh = maxh(h, 3)
+    return shape
+
+
+def _ring_of(face, rings: PillarRings) -> int | None:
+    """Index of the smallest cut about one pillar centre whose disc holds the face (its vertices
+    and its centre), or None."""
+    pts = [(v.p.x, v.p.y) for v in face.vertices] + [(face.center.x, face.center.y)]
+    best = None
+    for cx, cy in rings.centres:
+        for k, cut in enumerate(rings.cuts):
+            if all(math.hypot(x - cx, y - cy) <= cut + 1e-7 for x, y in pts):
+                best = k if best is None else min(best, k)
+                break
+    return best
+
+
+def _sector(R: float, H: float, rho: float, h: float, alpha: float, rings: PillarRings | None):
+    from netgen import occ
+
+    L = 2 * R
+    wedge = occ.WorkPlane().MoveTo(0, 0).LineTo(L, 0).LineTo(L, L * math.tan(alpha)).Close().Face()
+    cap = occ.Sphere(occ.Pnt(0, 0, R), R) * wedge.Extrude(H)
+    def cylinder(cx, cy, radius):
+        # a plug reaching ``radius`` into the cap above the sphere (a cut through the whole cap
+        # would split the volume into slivers); the seam turned off the mirror planes (at
+        # multiples of 30 degrees through a pillar centre): a seam in a cutting plane empties
+        # the intersection
+        far = min(math.hypot(cx, cy) + radius, R)
+        top = min(R - math.sqrt(R * R - far * far) + radius, H)
+        axis = occ.Axis(occ.Pnt(cx, cy, 0), occ.Z)
+        return occ.Cylinder(occ.Pnt(cx, cy, 0), occ.Z, r=radius, h=top).Rotate(axis, _SEAM) * cap
+
+    pieces = [cap, cylinder(0.0, 0.0, rho)]
+    for cx, cy in rings.centres if rings else ():
+        pieces += [cylinder(cx, cy, cut) for cut in rings.cuts]
+    shape = occ.Glue(pieces)
+    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
+    for face in shape.faces:
+        c = face.center
+        pts = [(v.p.x, v.p.y, v.p.z) for v in face.vertices]
+        if pts and all(abs(y) < _TOL for _, y, _ in pts) and abs(c.y) < _TOL:
+            face.name = symmetry_name(0)
+        elif (pts and all(abs(-sin_a * x + cos_a * y) < _TOL for x, y, _ in pts)
+              and abs(-sin_a * c.x + cos_a * c.y) < _TOL):
+            face.name = symmetry_name(1)
+        elif abs(c.z - H) < _TOL:
+            face.name = GRIP
+        elif pts and all(_on_sphere(*p, R) for p in pts):
+            inside = math.hypot(c.x, c.y) < rho
+            face.name = INTERFACE_CONTACT if inside else INTERFACE_OUTER
+            ring = _ring_of(face, rings) if rings else None
+            if ring is not None:
+                face.maxh = maxh(rings.sizes[ring], 3)
+            elif inside:
+                face.maxh = maxh(rings.between if rings else h, 3)
     return shape

@@ -38,9 +38,21 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         mm, 0 < probe_height <= probe_radius; probe: height of the spherical cap.
     ``probe_symmetry = "axisym"``
         Probe: ``"axisym"`` (2D axisymmetric, exact for a sphere on a flat) | ``"quarter"`` (3D
-        quarter model).
+        quarter model) | ``"sector"`` (3D sector of the symmetry of ``probe_placement``: 30
+        degrees, 1/12 of the probe, over a pillar; 60 degrees, 1/6, over a centroid; the only
+        one allowed, and needed, with surface = "pillars").
     ``surface = "flat"``
-        Probe: the rigid surface, ``"flat"`` | ``"pillars"``.
+        Probe: the rigid surface, ``"flat"`` | ``"pillars"`` (the hexagonal array of pillars of
+        ``pillar_radius``, ``pillar_height``, ``spacing``, ``spacing_is`` and ``rim_fillet``, tops
+        in one plane, under the probe's apex at ``probe_placement``: the direct model of a
+        pillared surface, :mod:`geometry.probe`). The Hertz contact radius at the preload (or
+        indentation) must exceed the pillar radius (a contact inside one pillar top is the
+        smooth probe on a flat, surface = "flat") and, over a centroid, reach the nearest rim.
+    ``probe_placement = "pillar"``
+        Probe on pillars: where the apex lies, ``"pillar"`` (over a pillar centre) |
+        ``"centroid"`` (over the centroid of three pillars). Other placements have less
+        symmetry (over the midpoint of two pillars a quarter, in general the whole probe) and
+        are not offered.
 
 ``[material]`` (incompressible neo-Hookean substrate)
     ``shear_modulus = 0.005``
@@ -242,7 +254,8 @@ from dataclasses import Field, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, get_origin
 
-from geometry.lattice import hexagonal_cell_area, lattice_pitch, min_periodic_pitch
+from geometry.lattice import apex_to_pillar, hexagonal_cell_area, lattice_pitch, min_periodic_pitch
+from ngrve import reference
 from ngrve.errors import ConfigError
 from ngrve.lengths import BilinearOpenings, cohesive_zone_length, table_work
 
@@ -265,7 +278,8 @@ Scalar = str | bool | int | float
 Model = Literal["lattice", "probe"]
 Cell = Literal["wedge", "triangle", "periodic", "axisym"]
 SpacingIs = Literal["gap", "pitch"]
-ProbeSymmetry = Literal["axisym", "quarter"]
+ProbeSymmetry = Literal["axisym", "quarter", "sector"]
+Placement = Literal["pillar", "centroid"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 Law = Literal["bilinear", "exponential", "tabulated"]
@@ -432,6 +446,7 @@ class GeometryConfig(_Section):
     probe_height: float = field(default=5.0, metadata=_above(0, "mm"))
     probe_symmetry: ProbeSymmetry = "axisym"
     surface: Surface = "flat"
+    probe_placement: Placement = "pillar"
 
     @property
     def pitch(self) -> float:
@@ -485,6 +500,12 @@ class GeometryConfig(_Section):
                 self._key("probe_height"),
                 f"must not exceed probe_radius = {self.probe_radius:g} mm "
                 f"(0 < probe_height <= probe_radius), got {self.probe_height!r}",
+            )
+        if self.model == "probe" and self.surface == "pillars" and self.probe_symmetry != "sector":
+            raise ConfigError(
+                self._key("probe_symmetry"),
+                f"must be \"sector\" with surface = \"pillars\" (the pillar lattice is not "
+                f"axisymmetric; the sector is its symmetry under the apex), got {self.probe_symmetry!r}",
             )
 
 
@@ -757,9 +778,13 @@ class Config:
     def __post_init__(self) -> None:
         if self.mesh.fidelity != "custom":
             object.__setattr__(self, "mesh", self._fidelity_mesh())
-        if self.mesh.rim_band_elements > 0 and self.geometry.model != "lattice":
-            raise ConfigError("mesh.rim_band_elements", "> 0 is built on the lattice cells only so "
-                              f"far (geometry.model = \"lattice\"), got {self.geometry.model!r}")
+        g = self.geometry
+        pillared = g.model == "lattice" or g.surface == "pillars"
+        if self.mesh.rim_band_elements > 0 and not pillared:
+            raise ConfigError("mesh.rim_band_elements", "> 0 needs pillar rims: geometry.model = "
+                              "\"lattice\", or the probe with surface = \"pillars\"")
+        if g.model == "probe" and g.surface == "pillars":
+            self._check_pillared_probe()
         band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
         h = self.mesh.rim_size(self.geometry, self.material, self.cohesive)
         if band is not None and band[4] > h:
@@ -776,6 +801,32 @@ class Config:
         if self.solver.method == "dynamic" and self.material.density <= 0:
             raise ConfigError("material.density", "must be > 0 kg/mm^3 for solver.method = "
                               f"\"dynamic\", got {self.material.density!r}")
+
+    def probe_contact_radius(self) -> float:
+        """Hertz contact radius (mm) of the probe at the indentation, or at the preload
+        (:mod:`ngrve.reference`)."""
+        g, load = self.geometry, self.loading
+        depth = load.indentation or reference.hertz_indentation(self.E_star, g.probe_radius,
+                                                                load.preload)
+        return reference.hertz_radius(g.probe_radius, depth)
+
+    def _check_pillared_probe(self) -> None:
+        """A probe on pillars must press more than one pillar top, and over a centroid reach a
+        pillar at all (the Hertz contact radius at the preload or indentation)."""
+        g = self.geometry
+        a = self.probe_contact_radius()
+        load = "loading.indentation" if self.loading.indentation > 0 else "loading.preload"
+        if a <= g.pillar_radius:
+            raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
+                              f"{a:.4g} mm, inside one pillar top (pillar_radius {g.pillar_radius:g} "
+                              "mm): that is the smooth probe on a flat (surface = \"flat\"); raise "
+                              f"probe_radius or {load.split('.')[1]}")
+        reach = apex_to_pillar(g.pitch, g.pillar_radius, g.probe_placement)
+        if a <= reach:
+            raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
+                              f"{a:.4g} mm, short of the nearest pillar rim {reach:.4g} mm from the "
+                              f"apex (probe_placement = {g.probe_placement!r}); raise probe_radius "
+                              f"or {load.split('.')[1]}")
 
     def _fidelity_mesh(self) -> "MeshConfig":
         """The mesh section with the keys of its ``fidelity`` preset: a key left at its default

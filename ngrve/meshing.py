@@ -7,7 +7,11 @@ l = E* w / sigma^2 (SPEC "Mesh measure"). The probe's refined contact zone has t
 radius, with the Hertz radius a = sqrt(R d) at the indentation d (or d = (3 F / (4 E* R^1/2))^(2/3)
 at the preload F) and the JKR zero-load radius a0 = (9 pi w R^2 / (2 E*))^(1/3) (formulas of
 :mod:`ngrve.reference`), and the grip radius sqrt(H (2 R - H)) of the cap of height H
-(:func:`geometry.probe.grip_radius`).
+(:func:`geometry.probe.grip_radius`). On pillars (``geometry.surface = "pillars"``) the zone is
+1.25 a_Hertz + pitch / 2 (capped alike; the smooth JKR radius does not apply), and what is
+refined in it are the rims of the pillars it reaches (:func:`probe_rings`): on the 7-pillar
+probe (R = 5.28 mm, 8.4e-4 N, 5 el/r) a zone of 0.5 mm left the second ring of pillars, bonded
+over 43% of its tops at the preload, unrefined.
 """
 
 from __future__ import annotations
@@ -19,11 +23,11 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry.cells import CellGeometry, RimBand, lattice_cell
+from geometry.cells import CellGeometry, RimBand, lattice_cell, rim_rings
 from geometry.images import hexagon_vertices, image_translations, wedge_images
-from geometry.lattice import PillarSector, PlaneCell
+from geometry.lattice import PillarSector, PlaneCell, placement_sector, sector_centres
 from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
-from geometry.probe import ProbeGeometry, grip_radius, probe
+from geometry.probe import PillarRings, ProbeGeometry, grip_radius, probe
 from geometry.stats import MeshStatistics, mesh_statistics
 
 from . import reference
@@ -46,15 +50,31 @@ class MeshedModel:
 
 def auto_contact_radius(config: Config) -> float:
     """Radius of the probe's refined contact zone (mm); see the module docstring."""
-    g, load = config.geometry, config.loading
+    g = config.geometry
     R, E_star = g.probe_radius, config.E_star
-    if load.indentation > 0:
-        depth = load.indentation
+    a_hertz = config.probe_contact_radius()
+    if g.surface == "pillars":
+        a = 1.25 * a_hertz + 0.5 * g.pitch
     else:
-        depth = reference.hertz_indentation(E_star, R, load.preload)
-    a_hertz = reference.hertz_radius(R, depth)
-    a_jkr = reference.jkr_zero_load_radius(config.cohesive.work, R, E_star)
-    return min(1.25 * max(a_hertz, a_jkr), 0.8 * grip_radius(R, g.probe_height))
+        a = 1.25 * max(a_hertz, reference.jkr_zero_load_radius(config.cohesive.work, R, E_star))
+    return min(a, 0.8 * grip_radius(R, g.probe_height))
+
+
+def contact_zone_radius(config: Config) -> float:
+    """Radius (mm) of the probe's refined contact zone: ``mesh.contact_radius``, or if that is
+    0 :func:`auto_contact_radius`."""
+    return config.mesh.contact_radius or auto_contact_radius(config)
+
+
+def probe_rings(config: Config, h: float, rho: float) -> PillarRings:
+    """The pillar rims a probe on pillars refines: every pillar whose collar (or band) meets the
+    contact zone of radius ``rho`` within the sector, cut as the lattice cells cut theirs
+    (:func:`geometry.cells.rim_rings`); the contact zone between them of size max(h, pitch / 4)."""
+    g = config.geometry
+    cuts, sizes = rim_rings("wedge", g.pillar_radius, g.pitch, h, rim_band(config))
+    centres = tuple(c for c in sector_centres(g.pitch, g.probe_placement, rho, cuts[-1])
+                    if math.hypot(*c) - cuts[-1] < rho)
+    return PillarRings(centres, tuple(cuts), tuple(sizes), max(h, g.pitch / 4))
 
 
 def rim_band(config: Config) -> RimBand | None:
@@ -70,10 +90,12 @@ def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
     if g.model == "lattice":
         return lattice_cell(g.cell, g.pillar_radius, g.pitch, g.substrate_thickness, h,
                             max_size=m.max_size, grading=m.grading, band=rim_band(config))
-    if g.surface != "flat":
-        raise ConfigError("geometry.surface", "'pillars' is not available for the probe model yet "
-                          "(allowed now: flat)")
-    rho = m.contact_radius or auto_contact_radius(config)
+    rho = contact_zone_radius(config)
+    if g.probe_symmetry == "sector":
+        rings = probe_rings(config, h, rho) if g.surface == "pillars" else None
+        return probe("sector", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
+                     grading=m.grading, sector_angle=placement_sector(g.probe_placement),
+                     rings=rings)
     return probe(g.probe_symmetry, g.probe_radius, g.probe_height, rho, h,
                  max_size=m.max_size, grading=m.grading)
 

@@ -345,6 +345,7 @@ def test_exponential_law_skips_the_bilinear_check() -> None:
 # --- validation ------------------------------------------------------------------------------
 
 LATTICE_PITCH = {"spacing_is": "pitch"}
+PILLARED_PROBE = {"model": "probe", "surface": "pillars", "probe_symmetry": "sector", "probe_radius": 5.28}
 
 TABLE = {"table_opening": [0, 0.005, 0.02], "table_traction": [0, 0.026, 0]}  # mm, MPa
 
@@ -367,7 +368,16 @@ INVALID = [
     ({"geometry": {"model": "sphere"}}, "geometry.model", "allowed: lattice, probe"),
     ({"geometry": {"cell": "hex"}}, "geometry.cell", "allowed: wedge, triangle, periodic, axisym"),
     ({"geometry": {"spacing_is": "centre"}}, "geometry.spacing_is", "allowed: gap, pitch"),
-    ({"geometry": {"probe_symmetry": "half"}}, "geometry.probe_symmetry", "allowed: axisym, quarter"),
+    ({"geometry": {"probe_symmetry": "half"}}, "geometry.probe_symmetry", "allowed: axisym, quarter, sector"),
+    ({"geometry": {"probe_placement": "midpoint"}}, "geometry.probe_placement", "allowed: pillar, centroid"),
+    ({"geometry": {"model": "probe", "surface": "pillars"}}, "geometry.probe_symmetry", "must be \"sector\""),
+    # a probe on pillars: the Hertz contact inside one pillar top, or short of every pillar
+    ({"geometry": PILLARED_PROBE, "loading": {"preload": 1e-6}}, "geometry.probe_radius",
+     "inside one pillar top"),
+    ({"geometry": {**PILLARED_PROBE, "probe_placement": "centroid"}, "loading": {"preload": 2e-6}},
+     "geometry.probe_radius", "short of the nearest pillar rim"),
+    ({"geometry": PILLARED_PROBE, "loading": {"preload": 0, "indentation": 0.0005}},
+     "geometry.probe_radius", "raise probe_radius or indentation"),
     ({"geometry": {"surface": "rough"}}, "geometry.surface", "allowed: flat, pillars"),
     ({"cohesive": {"law": "trapezoid"}}, "cohesive.law", "allowed: bilinear, exponential"),
     ({"cohesive": {"activation": "never"}}, "cohesive.activation", "allowed: contact, footprint, always, none"),
@@ -377,7 +387,7 @@ INVALID = [
     ({"solver": {"method": "dynamic"}, "material": {"density": 0}}, "material.density", "> 0 kg/mm^3"),
     ({"cohesive": {"viscosity": 0.1}}, "cohesive.viscosity", "needs solver.method"),
     ({"geometry": {"model": "probe"}, "mesh": {"rim_band_elements": 4}}, "mesh.rim_band_elements",
-     "lattice cells only"),
+     "needs pillar rims"),
     ({"geometry": {"cell": "axisym"}, "mesh": {"rim_band_elements": 0.5}}, "mesh.rim_band_elements",
      "coarser than the rim size"),
     ({"mesh": {"rim_band_inner": 0}}, "mesh.rim_band_inner", "> 0"),
@@ -494,7 +504,9 @@ def test_valid_edge_cases() -> None:
     # the pitch needs only exceed the bounds; relations that concern lattice cells only
     Config.from_dict({"geometry": {**LATTICE_PITCH, "spacing": 0.1401}})
     Config.from_dict({"geometry": {**LATTICE_PITCH, "cell": "periodic", "spacing": 0.1617}})
-    Config.from_dict({"geometry": {"model": "probe", "pillar_height": 1.0, "surface": "pillars"}})
+    Config.from_dict({"geometry": {"model": "probe", "pillar_height": 1.0, "surface": "flat"}})
+    Config.from_dict({"geometry": PILLARED_PROBE, "mesh": {"rim_band_elements": 2}})
+    Config.from_dict({"geometry": {**PILLARED_PROBE, "probe_placement": "centroid"}})
     Config.from_dict({"geometry": {"probe_height": 5.0, "probe_radius": 5.0}})
     Config.from_dict({"loading": {"preload": 0, "indentation": 0.5}})
     Config.from_dict({"cohesive": {"smoothing": 0}})

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from geometry.cells import RimBand, lattice_cell, pillar_array
-from geometry.lattice import (CELL_KINDS, axisym_cell_radius, hexagonal_cell_area, lattice_pitch,
-                              lattice_vectors, min_periodic_pitch, plane_cell)
+from geometry.lattice import (CELL_KINDS, PROBE_PLACEMENTS, apex_to_pillar, axisym_cell_radius,
+                              hexagonal_cell_area, lattice_pitch, lattice_vectors, min_periodic_pitch,
+                              placement_sector, plane_cell, probe_lattice, sector_centres)
 from geometry import names as contract
-from geometry.probe import grip_radius, probe
+from geometry.probe import PillarRings, grip_radius, probe
 from ngrve import reference
 from geometry.stats import mesh_statistics
 
@@ -187,11 +188,16 @@ def test_pillar_array_volume(kind):
     assert shape.mass == pytest.approx(expected, rel=1e-6)
 
 
-@pytest.mark.parametrize("symmetry", ("axisym", "quarter"))
+@pytest.mark.parametrize("symmetry", ("axisym", "quarter", "sector30", "sector60"))
 def test_probe_cap(symmetry):
     R, H, rho = 5.0, 2.0, 1.0
     h = 0.02 if symmetry == "axisym" else 0.1
-    geo = probe(symmetry, R, H, rho, h)
+    if symmetry.startswith("sector"):
+        # max_size: the coarse default leaves a curving error of 2e-5 in the volume (1e-6 here)
+        geo = probe("sector", R, H, rho, h, max_size=0.25, sector_angle=math.radians(int(symmetry[6:])))
+        assert geo.fraction == pytest.approx(int(symmetry[6:]) / 360)
+    else:
+        geo = probe(symmetry, R, H, rho, h)
     mesh = ng.Mesh(geo.generate_mesh())
     mesh.Curve(2)
     assert {"interface_contact", "interface_outer", "grip"} <= set(mesh.GetBoundaries())
@@ -204,6 +210,60 @@ def test_probe_cap(symmetry):
     assert grip == pytest.approx(math.pi * geo.grip_radius**2, rel=1e-5)  # curved rim in 3D
     stats = mesh_statistics(mesh, rho, "interface_contact", "interface_outer")
     assert 0.85 <= stats.mean_edge_length_refined / h <= 1.15, stats
+
+
+@pytest.mark.parametrize("placement", PROBE_PLACEMENTS)
+def test_sector_centres_hold_the_nearest_pillar(placement):
+    """Every point of the sector within the radius has its nearest pillar of the whole lattice
+    among sector_centres (reach p / sqrt(3)), and the sector's sides are mirror lines of the
+    lattice under the apex (each centre's mirror image is a centre)."""
+    pitch, radius = 0.396, 1.2
+    angle = placement_sector(placement)
+    near = np.array(sector_centres(pitch, placement, radius, pitch / math.sqrt(3) * (1 + 1e-9)))
+    every = np.array(probe_lattice(pitch, placement, radius + 2 * pitch))
+    rng = np.random.default_rng(7)
+    rho, theta = radius * np.sqrt(rng.random(4000)), angle * rng.random(4000)
+    pts = np.column_stack([rho * np.cos(theta), rho * np.sin(theta)])
+    d_near = np.min(np.linalg.norm(pts[:, None, :] - near[None], axis=2), axis=1)
+    d_every = np.min(np.linalg.norm(pts[:, None, :] - every[None], axis=2), axis=1)
+    assert np.allclose(d_near, d_every, atol=1e-12)
+    for phi in (0.0, angle):  # reflection in the line at angle phi
+        c, s = math.cos(2 * phi), math.sin(2 * phi)
+        image = every @ np.array([[c, s], [s, -c]]).T
+        gaps = np.min(np.linalg.norm(image[:, None, :] - every[None], axis=2), axis=1)
+        inside = np.linalg.norm(every, axis=1) < radius + pitch
+        assert np.all(gaps[inside] < 1e-9)
+    assert apex_to_pillar(pitch, R_PILLAR, placement) == pytest.approx(
+        np.min(np.linalg.norm(every, axis=1)) - R_PILLAR if placement == "centroid" else 0.0)
+
+
+def test_probe_on_pillars_rings():
+    """The sector probe with pillar rings: mirror normals as built, each pillar top of the rings
+    meshed at its size, the rest of the contact zone coarser."""
+    R, H, rho, pitch, h = 5.28, 2.0, 0.5, 0.396, R_PILLAR / 4
+    centres = sector_centres(pitch, "pillar", rho, R_PILLAR + 2 * h)
+    centres = tuple(c for c in centres if math.hypot(*c) - (R_PILLAR + 2 * h) < rho)
+    assert centres == ((0.0, 0.0), (pitch, 0.0))
+    rings = PillarRings(centres, (R_PILLAR, R_PILLAR + 2 * h), (h, h), pitch / 4)
+    geo = probe("sector", R, H, rho, h, sector_angle=math.pi / 6, rings=rings)
+    mesh = ng.Mesh(geo.generate_mesh())
+    n = ng.specialcf.normal(3)
+    for name, normal in geo.symmetry_normals.items():
+        area = ng.Integrate(1, mesh, ng.BND, definedon=mesh.Boundaries(name))
+        mean = [ng.Integrate(n[i], mesh, ng.BND, definedon=mesh.Boundaries(name)) / area
+                for i in range(3)]
+        assert np.allclose(mean, normal, atol=1e-10)
+    pts = np.array([v.point for v in mesh.vertices])
+    top, between = [], []
+    for el in mesh.Elements(ng.BND):
+        if el.mat != "interface_contact":
+            continue
+        xyz = pts[[v.nr for v in el.vertices]]
+        edge = np.mean([np.linalg.norm(xyz[i] - xyz[(i + 1) % 3]) for i in range(3)])
+        d = min(math.hypot(*(xyz.mean(axis=0)[:2] - c)) for c in centres)
+        (top if d < R_PILLAR - h else between if d > R_PILLAR + 4 * h else []).append(edge)
+    assert 0.8 <= np.mean(top) / h <= 1.2, np.mean(top)
+    assert np.mean(between) > 2 * h
 
 
 def test_probe_rejects_contact_zone_beyond_grip():

@@ -187,7 +187,7 @@ class History:
         # files without the attribute were written with the rule of order 2 x element order
         order = int(self.attrs.get("interface_rule_order", 2 * cfg.mesh.order))
         law = make_law(cfg.cohesive)
-        interface = Interface(field_, rigid_surface(cfg.geometry), law, cfg.cohesive.activation,
+        interface = Interface(field_, rigid_surface(cfg), law, cfg.cohesive.activation,
                               0.0, cfg.cohesive.shear_ratio,
                               state.mesh.Boundaries(interface_region(cfg.geometry.model)),
                               cfg.mesh.order, rule_order=order)

@@ -141,7 +141,7 @@ class AdhesionProblem:
         self.region = mesh.Boundaries(interface_region("probe" if self.is_probe else "lattice"))
         K_c = c.contact_stiffness or max(CONTACT_STIFFNESS[0] * c.stiffness,
                                          CONTACT_STIFFNESS[1] * self.mu / h)
-        self.interface = Interface(self.field, rigid_surface(config.geometry), make_law(c),
+        self.interface = Interface(self.field, rigid_surface(config), make_law(c),
                                    c.activation, K_c, c.shear_ratio, self.region, config.mesh.order,
                                    interface_rule_order(config.mesh.order, mesh.dim,
                                                         config.mesh.interface_order))

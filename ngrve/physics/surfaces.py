@@ -16,7 +16,10 @@ shrunk by f with a ball of radius f: its distance is that of the shrunk sharp pi
 (exact outside the pillar), which makes the normal turn smoothly around the rim. The nearest axis is searched among the pillar centres that can be nearest to
 a point of the cell (one for the wedge, three for the triangle, seven for the periodic rhombus);
 the axisymmetric cell has its pillar on the axis, rho = r_current. The flat surface of the probe
-model is g = z. Square roots are guarded (sqrt(max(., eta^2)), both IfPos branches are evaluated).
+model is g = z. The pillared surface of the probe model (``surface = "pillars"``) searches the
+pillars that a point of its sector within GAP_REACH pitches of the refined contact zone can be
+nearest to (:func:`geometry.lattice.sector_centres`); farther out the sphere stands well clear
+of the pillar tops and the gap, to a pillar farther than the nearest, is only too large. Square roots are guarded (sqrt(max(., eta^2)), both IfPos branches are evaluated).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry.lattice import lattice_vectors
+from geometry.lattice import SQRT3, lattice_vectors, sector_centres
 
 from .cohesive import maximum, minimum
 
@@ -96,10 +99,26 @@ def lattice_centres(kind: str, pitch: float) -> tuple[tuple[float, float], ...]:
     raise ValueError(f"cell: unknown kind {kind!r}")
 
 
-def rigid_surface(geometry) -> PillarArray | FlatSurface:
-    """The rigid surface of a :class:`~ngrve.config.GeometryConfig`: the flat of the probe
-    model, or the pillar array seen from its symmetry cell."""
-    if geometry.model == "probe":
-        return FlatSurface()
-    return PillarArray(geometry.pillar_radius, geometry.pillar_height,
-                       lattice_centres(geometry.cell, geometry.pitch), geometry.rim_fillet)
+# pitches beyond the probe's refined contact zone within which the gap is exact
+GAP_REACH = 2.0
+
+
+def probe_centres(config) -> tuple[tuple[float, float], ...]:
+    """The pillar centres the gap of a probe on pillars searches (see the module doc)."""
+    from ngrve.meshing import contact_zone_radius
+
+    g = config.geometry
+    radius = contact_zone_radius(config) + GAP_REACH * g.pitch
+    return sector_centres(g.pitch, g.probe_placement, radius, g.pitch / SQRT3 * (1 + 1e-9))
+
+
+def rigid_surface(config) -> PillarArray | FlatSurface:
+    """The rigid surface of a :class:`~ngrve.config.Config`: the flat of the probe model, the
+    pillars under a probe, or the pillar array seen from its symmetry cell."""
+    g = config.geometry
+    if g.model == "probe":
+        if g.surface == "flat":
+            return FlatSurface()
+        return PillarArray(g.pillar_radius, g.pillar_height, probe_centres(config), g.rim_fillet)
+    return PillarArray(g.pillar_radius, g.pillar_height, lattice_centres(g.cell, g.pitch),
+                       g.rim_fillet)
