@@ -358,7 +358,16 @@ def test_probe_on_pillars_fast():
     Maugis-Dugdale estimate with the law's work and strength (lambda about 1.1; the law is not
     Dugdale's and the bonded area is the preload's, not free to grow: measured +8% here, +12%
     at 5 el in l). The cell's work of separation from d = 0 is the law's (the drop carries the work past
-    the peak)."""
+    the peak).
+
+    The direct model on one pillar (R = 2 mm pressing a single pillar with 5e-5 N, its 1/12
+    sector at 4 el/r): it separates; only the pillar under the apex bonds, over its flat top
+    at least ((r - fillet) / r)^2 = 0.81 of the top; and its pull-off is that of the isolated
+    pillar's wedge cell (s = 0.512 mm, the same preload and mesh) within 5%. A sphere of
+    R >> r on one pillar is that pillar pulled off a thick substrate: the sag across the top,
+    r^2 / 2R = 1.2 um, is a quarter of delta0; the cell's 0.6 mm layer is stiffer by Shull's
+    +0.75% (a / t = 0.12), its neighbours move it by under 0.3% (SPEC), and the two meshes
+    differ away from the rim."""
     report = _load("probe_on_pillars").main(["--fast"])
     (row,) = report["rows"]
     law = report["law"]
@@ -366,3 +375,9 @@ def test_probe_on_pillars_fast():
     assert row["M"] < row["bonded_pillars"]
     assert row["M"] == pytest.approx(row["md"], rel=0.25)
     assert law.law_work == pytest.approx(law.work, rel=1e-3)
+    single = report["single"]
+    assert single["completed"] and single["reason"] == "separated"
+    apex, *others = single["compressed"]
+    assert apex["distance"] == 0 and apex["bonded"] >= (1 - 0.007 / 0.07) ** 2
+    assert all(s["bonded"] == 0 and s["wrap"] == 0 for s in others)
+    assert single["ratio"] == pytest.approx(1.0, abs=0.05)
