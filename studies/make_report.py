@@ -49,7 +49,7 @@ STUDIES = [
                   "--core", "3"], "Rim fillet and converged pull-off (not in the paper)",
      "The paper models a sharp rim at about 6, 8 and 10 elements along the radius and reports "
      "the mean and spread over those meshes, not a converged value."),
-    ("probe_on_pillars", [], "The probe on the pillared surface, upscaled (not in the paper)",
+    ("probe_on_pillars", [], "The probe on the pillared surface, direct and upscaled (not in the paper)",
      "The paper calls a model of the whole pillared probe 'not practical' and multiplies its "
      "half-pillar RVE's force by 252 (all 126 pillars in contact), 80 or 40 (40 or 20 pillars on "
      "the contact perimeter)."),

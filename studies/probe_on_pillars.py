@@ -11,8 +11,8 @@ radius a = sqrt(N A / pi), preload N x 1.2e-4 N, and R from Hertz's mean pressur
 Upscaled (:mod:`ngrve.upscale`):
 
 1. The cell: nominal configuration 5 (czm3, gap reading, the paper's preload 1.2e-4 N per
-   pillar), axisymmetric cell, 7 um rim, with the rim band n = 8 (the converged reference of
-   studies/data/references.json, axisym_nominal_rim_band); ``--fast``: 10 el/r (+1.4%).
+   pillar), axisymmetric cell, 7 um rim, mesh.fidelity = "reference" (-0.01% against the
+   converged reference of studies/data/references.json); ``--fast``: 10 el/r (+1.4%).
 2. Its homogenised law: T = F / A against the grip displacement, the drop after the peak
    carrying the cell's work past it, and the compression branch as a compliant contact.
 3. The smooth probe (compliant spherical cap, axisymmetric) pressed onto the rigid flat that
@@ -75,9 +75,11 @@ ISOLATED_SPACING = 0.512  # mm, gap: the largest of Table 2, the wedge cell of o
 
 def cell_run(fast: bool) -> pathlib.Path:
     """The cell's history (run here unless a finished one is found)."""
-    name = "cell-axisym-10.h5" if fast else "cell-axisym-band8.h5"
+    name = "cell-axisym-10.h5" if fast else "cell-axisym-reference.h5"
     path = RUNS / name
-    mesh = ["mesh.elements_per_radius=10"] if fast else ["mesh.rim_band_elements=8"]
+    # the reference preset: -0.01% against the converged axisymmetric cell, and traced to
+    # separation (the wide band n = 8, the earlier cell, collapses past 0.92 of its peak and jumps)
+    mesh = ["mesh.elements_per_radius=10"] if fast else ["mesh.fidelity=reference"]
     if not path.exists():
         RUNS.mkdir(parents=True, exist_ok=True)
         # the whole equilibrium path: the law's work of separation is its integral
@@ -104,22 +106,30 @@ def run_probe(law, pillars: float, n_l: float, height: float | None = None, tag:
                                 f"geometry.probe_height={height!r}", f"loading.preload={preload!r}",
                                 f"mesh.elements_in_cohesive_zone={n_l}", "solver.threads=1",
                                 "loading.max_step=0.01", f"output.file={path}"] + law.overrides())
-    t0 = time.perf_counter()
-    sim = simulate(config)
-    wall = time.perf_counter() - t0
-    r = sim.result
-    bonded = max(x.bonded_area for x in r.history)
+    if not _finished_with(path, config):  # a finished run of this very config is read back
+        simulate(config)
+    h = open_history(path)
+    bonded = float(h.history["bonded_area"].max())
     a_b = math.sqrt(bonded / math.pi)
     W, sigma, E = law.work, max(law.tractions), config.E_star
     pitch = base.geometry.pitch
-    return {"pillars": pillars, "R": R, "a": a, "preload": preload, "dofs": sim.dofs,
-            "pull_off_force": r.pull_off_force, "M": r.pull_off_force / law.pull_off_force,
+    return {"pillars": pillars, "R": R, "a": a, "preload": preload, "dofs": int(h.attrs["dofs"]),
+            "pull_off_force": h.pull_off_force, "M": h.pull_off_force / law.pull_off_force,
             "bonded_pillars": bonded / law.cell_area, "perimeter": 2 * math.pi * a_b / pitch,
             "jkr": reference.jkr_pull_off(W, R) / law.pull_off_force,
             "md": reference.maugis_dugdale_pull_off(sigma, R, W, E) / law.pull_off_force,
-            "lambda": reference.maugis_parameter(sigma, R, W, E), "reason": r.reason,
-            "completed": r.completed, "steps": r.steps, "wall": wall,
-            "curve": (np.array([x.displacement for x in r.history]), np.array([x.force for x in r.history]))}
+            "lambda": reference.maugis_parameter(sigma, R, W, E), "reason": h.summary["reason"],
+            "completed": bool(h.summary["completed"]), "steps": h.steps,
+            "wall": float(h.summary["wall_time_total"]),
+            "curve": (h.history["displacement"], h.history["force"])}
+
+
+def _finished_with(path: pathlib.Path, config) -> bool:
+    """Whether ``path`` holds a finished run of ``config``."""
+    if not path.exists():
+        return False
+    stored = open_history(path)
+    return stored.complete and stored.config.to_dict() == config.to_dict()
 
 
 def direct_overrides(R: float, height: float, preload: float, placement: str,

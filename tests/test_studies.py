@@ -381,3 +381,30 @@ def test_probe_on_pillars_fast():
     assert apex["distance"] == 0 and apex["bonded"] >= (1 - 0.007 / 0.07) ** 2
     assert all(s["bonded"] == 0 and s["wrap"] == 0 for s in others)
     assert single["ratio"] == pytest.approx(1.0, abs=0.05)
+
+
+# direct / upscaled pull-off of a small pillared probe: measured 0.982 (4 pillars, over a centroid)
+# and 1.038 (7, over a pillar) against the twin from the wedge cell at the direct mesh. The direct
+# model's rims at 4 el/r carry the wedge cell's mesh error there (+3.2% on the nominal cell's
+# pull-off), which the smooth twin feels only through the law (+0.3% at 7 pillars, +3.0% at 4),
+# and the contact edge crosses discrete pillars that the twin smears out
+UPSCALED_TOLERANCE = 0.05
+
+
+@pytest.mark.slow
+def test_direct_probe_against_upscaled(tmp_path, monkeypatch):
+    """The direct model of a small pillared probe (4 pillars in contact, apex over a centroid,
+    the 1/6 sector at 4 el/r, 25831 DOFs, 42 min on 2 cores) against its upscaled twin: the
+    smooth probe of the same R, preload and cap height whose interface carries the homogenised
+    law of the nominal wedge cell at the same 4 el/r. They agree within UPSCALED_TOLERANCE; the
+    direct run passes its peak (its force falls below 0.9 of it; at 0.8 of its peak this one's
+    path-following collapsed and the jumps met an inverted element), the twin separates."""
+    pp = _load("probe_on_pillars")
+    monkeypatch.setattr(pp, "RUNS", tmp_path)
+    from ngrve.upscale import law_of_run
+
+    law_mesh = law_of_run(pp.mesh_cell_run())
+    (row,) = pp.direct_rows([(4.0, "centroid")], law_mesh, law_mesh, 5.0)
+    twin = row["twins"][1]
+    assert row["curve"][1][-1] < 0.9 * row["pull_off_force"] and twin["reason"] == "separated"
+    assert row["pull_off_force"] / twin["pull_off_force"] == pytest.approx(1.0, abs=UPSCALED_TOLERANCE)
