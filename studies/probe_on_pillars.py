@@ -279,7 +279,8 @@ def map_figure(directs: list[dict], path: pathlib.Path) -> None:
                 color = plt.cm.RdYlGn(1 - s["damage"]) if not math.isnan(s["damage"]) else "0.85"
             ax.add_patch(Circle((x, y), g.pillar_radius, color=color, ec="k", lw=0.3,
                                 alpha=0.3 + 0.7 * min(s["bonded"], 1.0)))
-            extent = max(extent, math.hypot(x, y) + g.pillar_radius)
+            if s["bonded"] > 0:  # the window: the bonded pillars and two pitches around them
+                extent = max(extent, math.hypot(x, y) + 2 * g.pitch)
         ax.set(xlim=(-extent, extent), ylim=(-extent, extent), aspect="equal", xlabel="x (mm)",
                ylabel="y (mm)", title=f"{d['label']}: pillars at the peak")
     fig.text(0.5, 0.01, "colour: 1 - mean damage of the bonded top (green intact, red separated); "
