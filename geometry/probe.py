@@ -161,19 +161,31 @@ def _quarter(R: float, H: float, rho: float, h: float):
     cap = occ.Sphere(occ.Pnt(0, 0, R), R) * occ.Box(occ.Pnt(0, 0, 0), occ.Pnt(R, R, H))
     cyl = occ.Cylinder(occ.Pnt(0, 0, 0), occ.Z, r=rho, h=H)
     shape = occ.Glue([cap * cyl, cap - cyl])
+    return _name_cap_faces(shape, R, H, rho, ((1.0, 0.0), (0.0, 1.0)),
+                           lambda face, inside: h if inside else None)
+
+
+def _name_cap_faces(shape, R: float, H: float, rho: float, mirrors, size):
+    """Name the faces of a 3D cap and set their sizes: ``symmetry_k`` where a face (its vertices
+    and its centre) lies in the vertical plane through the z axis of unit normal ``mirrors[k]``
+    (nx, ny); ``grip`` at z = H; the sphere ``interface_contact`` inside the radial distance
+    ``rho`` and ``interface_outer`` outside it, of element size ``size(face, inside)`` (mm, or
+    None to leave it to the grading)."""
     for face in shape.faces:
         c = face.center
         pts = [(v.p.x, v.p.y, v.p.z) for v in face.vertices]
-        if abs(c.x) < _TOL:
-            face.name = symmetry_name(0)
-        elif abs(c.y) < _TOL:
-            face.name = symmetry_name(1)
+        mirror = next((k for k, (nx, ny) in enumerate(mirrors)
+                       if pts and abs(nx * c.x + ny * c.y) < _TOL
+                       and all(abs(nx * x + ny * y) < _TOL for x, y, _ in pts)), None)
+        if mirror is not None:
+            face.name = symmetry_name(mirror)
         elif abs(c.z - H) < _TOL:
             face.name = GRIP
         elif pts and all(_on_sphere(*p, R) for p in pts):
             inside = math.hypot(c.x, c.y) < rho
             face.name = INTERFACE_CONTACT if inside else INTERFACE_OUTER
-            if inside:
+            h = size(face, inside)
+            if h is not None:
                 face.maxh = maxh(h, 3)
     return shape
 
@@ -211,23 +223,11 @@ def _sector(R: float, H: float, rho: float, h: float, alpha: float, rings: Pilla
     for cx, cy in rings.centres if rings else ():
         pieces += [cylinder(cx, cy, cut) for cut in rings.cuts]
     shape = occ.Glue(pieces)
-    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
-    for face in shape.faces:
-        c = face.center
-        pts = [(v.p.x, v.p.y, v.p.z) for v in face.vertices]
-        if pts and all(abs(y) < _TOL for _, y, _ in pts) and abs(c.y) < _TOL:
-            face.name = symmetry_name(0)
-        elif (pts and all(abs(-sin_a * x + cos_a * y) < _TOL for x, y, _ in pts)
-              and abs(-sin_a * c.x + cos_a * c.y) < _TOL):
-            face.name = symmetry_name(1)
-        elif abs(c.z - H) < _TOL:
-            face.name = GRIP
-        elif pts and all(_on_sphere(*p, R) for p in pts):
-            inside = math.hypot(c.x, c.y) < rho
-            face.name = INTERFACE_CONTACT if inside else INTERFACE_OUTER
-            ring = _ring_of(face, rings) if rings else None
-            if ring is not None:
-                face.maxh = maxh(rings.sizes[ring], 3)
-            elif inside:
-                face.maxh = maxh(rings.between if rings else h, 3)
-    return shape
+
+    def size(face, inside):
+        ring = _ring_of(face, rings) if rings else None
+        if ring is not None:
+            return rings.sizes[ring]
+        return (rings.between if rings else h) if inside else None
+
+    return _name_cap_faces(shape, R, H, rho, ((0.0, 1.0), (-math.sin(alpha), math.cos(alpha))), size)

@@ -816,17 +816,14 @@ class Config:
         g = self.geometry
         a = self.probe_contact_radius()
         load = "loading.indentation" if self.loading.indentation > 0 else "loading.preload"
-        if a <= g.pillar_radius:
-            raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
-                              f"{a:.4g} mm, inside one pillar top (pillar_radius {g.pillar_radius:g} "
-                              "mm): that is the smooth probe on a flat (surface = \"flat\"); raise "
-                              f"probe_radius or {load.split('.')[1]}")
         reach = apex_to_pillar(g.pitch, g.pillar_radius, g.probe_placement)
-        if a <= reach:
-            raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
-                              f"{a:.4g} mm, short of the nearest pillar rim {reach:.4g} mm from the "
-                              f"apex (probe_placement = {g.probe_placement!r}); raise probe_radius "
-                              f"or {load.split('.')[1]}")
+        for limit, why in ((g.pillar_radius, f"inside one pillar top (pillar_radius {g.pillar_radius:g} "
+                            "mm): that is the smooth probe on a flat (surface = \"flat\")"),
+                           (reach, f"short of the nearest pillar rim {reach:.4g} mm from the apex "
+                            f"(probe_placement = {g.probe_placement!r})")):
+            if a <= limit:
+                raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
+                                  f"{a:.4g} mm, {why}; raise probe_radius or {load.split('.')[1]}")
 
     def _fidelity_mesh(self) -> "MeshConfig":
         """The mesh section with the keys of its ``fidelity`` preset: a key left at its default

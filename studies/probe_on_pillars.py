@@ -56,6 +56,7 @@ from ngrve import reference
 from ngrve.config import load_config
 from ngrve.io.results import open_history
 from ngrve.meshing import build_mesh
+from ngrve.physics.adhesion import problem_field
 from ngrve.simulate import simulate
 from ngrve.upscale import law_of_run
 
@@ -210,15 +211,12 @@ def pillar_counts(states: list[dict]) -> dict:
 
 
 def mesh_dofs(overrides: list[str]) -> tuple[int, float]:
-    """(DOFs, mesh seconds) of a direct probe's mesh, built but not run."""
-    import ngsolve as ng
-
+    """(DOFs, mesh seconds) of a direct probe's mesh, built but not run (the run's own field)."""
     t0 = time.perf_counter()
     config = load_config(None, overrides)
     model = build_mesh(config)
-    order = config.mesh.order
-    space = ng.VectorH1(model.mesh, order=order) * ng.H1(model.mesh, order=order - 1)
-    return space.ndof, time.perf_counter() - t0
+    field, _ = problem_field(config, model.mesh, model.geometry)
+    return field.ndof, time.perf_counter() - t0
 
 
 def figure(law, rows, path: pathlib.Path) -> None:

@@ -159,8 +159,13 @@ def test_periodic_cell_rejects_pillar_crossing_sides():
 def test_symmetry_normals_match_mesh_normals(kind):
     cell = lattice_cell(kind, R_PILLAR, 0.396, 0.6, R_PILLAR / 6)
     mesh = ng.Mesh(cell.generate_mesh())
+    _assert_mirror_normals(mesh, cell.symmetry_normals)
+
+
+def _assert_mirror_normals(mesh, normals):
+    """The mean outward normal of each named mirror face is the given one."""
     n = ng.specialcf.normal(3)
-    for name, normal in cell.symmetry_normals.items():
+    for name, normal in normals.items():
         area = ng.Integrate(1, mesh, ng.BND, definedon=mesh.Boundaries(name))
         mean = [ng.Integrate(n[i], mesh, ng.BND, definedon=mesh.Boundaries(name)) / area
                 for i in range(3)]
@@ -247,12 +252,7 @@ def test_probe_on_pillars_rings():
     rings = PillarRings(centres, (R_PILLAR, R_PILLAR + 2 * h), (h, h), pitch / 4)
     geo = probe("sector", R, H, rho, h, sector_angle=math.pi / 6, rings=rings)
     mesh = ng.Mesh(geo.generate_mesh())
-    n = ng.specialcf.normal(3)
-    for name, normal in geo.symmetry_normals.items():
-        area = ng.Integrate(1, mesh, ng.BND, definedon=mesh.Boundaries(name))
-        mean = [ng.Integrate(n[i], mesh, ng.BND, definedon=mesh.Boundaries(name)) / area
-                for i in range(3)]
-        assert np.allclose(mean, normal, atol=1e-10)
+    _assert_mirror_normals(mesh, geo.symmetry_normals)
     pts = np.array([v.point for v in mesh.vertices])
     top, between = [], []
     for el in mesh.Elements(ng.BND):
