@@ -102,6 +102,37 @@ def test_stability_fast():
             assert r["pull_off_force"] == pytest.approx(ref, rel=0.015), method
 
 
+def test_parametric_converged_table():
+    """The converged Table 2 (``--converged``) from synthetic rows at the presets draft and
+    standard: the finest mesh's pull-off with its change from the coarser as the bar, the
+    apparent stress scaled alike, and the configuration and law ratios with the two bars added
+    (a difference inside them is reported as not resolved)."""
+    mod = _load("parametric")
+    meshes = ("draft", "standard")
+    forces = {("czm3", 0.128): (0.1900e-3, 0.1880e-3), ("czm3", 0.256): (0.1840e-3, 0.1860e-3),
+              ("czm4", 0.256): (0.1690e-3, 0.1700e-3)}
+    rows = []
+    for (preset, s), pair in forces.items():
+        for fidelity, F in zip(meshes, pair):
+            area = np.sqrt(3) / 2 * (s + 0.14) ** 2
+            rows.append({"reading": "gap", "preset": preset, "geometry.spacing": s,
+                         "geometry.pillar_height": 0.035, "mesh.fidelity": fidelity,
+                         "status": "done", "reason": "separated", "pull_off_force": F,
+                         "apparent_pull_off_stress": F / area, "contact_max": 0.016,
+                         "jumps": 1, "wall_time_total": 1.0})
+    summary = {(r["preset"], r["config"]): r for r in mod.summarise(rows, meshes)}
+    nominal = summary[("czm3", 4)]
+    assert nominal["F_fine"] == pytest.approx(0.1860e-3) and nominal["F_error"] == pytest.approx(0.0020e-3)
+    lines = mod.table(list(summary.values()), converged=True).splitlines()
+    assert "| 0.1860 ± 0.0020 |" in next(x for x in lines if x.startswith("| gap | czm3 | 4 |"))
+    q, bar = mod.ratio(list(summary.values()), ("gap", "czm3", 1), ("gap", "czm3", 4))
+    assert q == pytest.approx(0.188 / 0.186 - 1)
+    assert bar == pytest.approx(0.188 / 0.186 * (0.002 / 0.188 + 0.002 / 0.186))
+    text = "\n".join(mod.answers(list(summary.values())))
+    assert "configuration 1 (s = 0.128) against 4 (s = 0.256): +1.08% ± 2.16% (within the mesh error)" in text
+    assert "configuration 4: czm3 against czm4 +9.41% ± 1.82%" in text
+
+
 def test_parametric_fast():
     """Table 2 on the wedge at 4 el/r (gap reading, czm3): all nine separate; configuration 7
     (s = 0.512, h/2r = 0.25) alone touches the backing layer and has the highest pull-off and
