@@ -55,6 +55,11 @@ def stored_lines() -> str:
                      else "no converged value")
             lines.append(f"- fillet {f} um: {value}" + (f" ({row['note']})" if row.get("note") else ""))
         lines.append(f"- {fillets['note']}")
+    sharp = refs.get("sharp_rim_trials")
+    if sharp:
+        lines.append(f"- sharp rim, ways through the compression tried ({sharp['config']}):")
+        lines += [f"  - {row}" for row in sharp["rows"]]
+        lines.append(f"  - {sharp['note']}")
     wedge = refs.get("wedge_nominal_rim_band")
     if wedge:
         rows = ", ".join(f"n = {n}: {row['pull_off_force']:.5f} mN ({row['dofs']} DOFs, {row['wall_s']} s)"
