@@ -4,6 +4,9 @@
 mean edge length h of the surface mesh on the pillar tops (3D) or the number of segments on the
 pillar top (2D axisymmetric, where it is an exact count). ``rim_edge_length`` is the mean length
 of the mesh segments along the rim edge (3D) or of the two segments meeting at the rim (2D).
+A probe on the pillars (:func:`pillared_statistics`) measures both at the pillar rims inside its
+contact zone: the segments on the rim circles, and the pillar radius over the mean edge on the
+pillar tops.
 """
 
 from __future__ import annotations
@@ -76,4 +79,42 @@ def mesh_statistics(mesh, radius: float, refined: str = INTERFACE_PILLAR,
         mean_edge_length_refined=h,
         rim_edge_length=_mean_length(points, rim),
         elements_along_radius=along,
+    )
+
+
+# a vertex within RIM_TOL x the radius of a rim circle lies on it (Netgen places the vertices of
+# a cut curve on the curve)
+RIM_TOL = 1e-6
+
+
+def pillared_statistics(mesh, centres, radius: float, refined: str) -> MeshStatistics:
+    """Statistics of a probe on the pillars (3D): its surface region ``refined`` is cut at the
+    rims, the circles of ``radius`` (mm) about the pillar ``centres`` (x, y; mm). The refined
+    part is the pillar tops (surface elements whose vertices are all within the rim of one
+    pillar); ``rim_edge_length`` is the mean segment on the rim circles, and
+    ``elements_along_radius`` the radius over the tops' mean edge."""
+    from ngsolve import BND
+
+    points = np.array([p.p for p in mesh.ngmesh.Points()])
+    xy = points[:, :2]
+    c = np.asarray(centres, dtype=float).reshape(-1, 2)
+    rho = np.linalg.norm(xy[:, None, :] - c[None, :, :], axis=2)  # vertex x centre
+    nearest = np.argmin(rho, axis=1)
+    rho_min = rho[np.arange(len(xy)), nearest]
+    on_rim = np.abs(rho_min - radius) <= RIM_TOL * radius
+    inside = rho_min <= radius * (1 + RIM_TOL)
+    elements = _boundary_elements(mesh, {refined})
+    tops = [v for v in elements if inside[v].all() and len(set(nearest[v])) == 1]
+    edges = _edges(tops)
+    rim = {(a, b) for a, b in edges if on_rim[a] and on_rim[b] and nearest[a] == nearest[b]}
+    h = _mean_length(points, edges)
+    return MeshStatistics(
+        dim=mesh.dim,
+        vertices=mesh.nv,
+        elements=mesh.ne,
+        surface_elements=sum(1 for _ in mesh.Elements(BND)),
+        refined_surface_elements=len(tops),
+        mean_edge_length_refined=h,
+        rim_edge_length=_mean_length(points, rim),
+        elements_along_radius=radius / h,
     )

@@ -109,7 +109,7 @@ def _mesh_rows(config, model) -> list[tuple[str, str]]:
     if g.model == "lattice":
         rows += [("pitch", f"{g.pitch:.6g} mm  (spacing {g.spacing:g} mm read as {g.spacing_is})"),
                  ("cell area", f"{model.geometry.area:.6g} mm^2  ({model.geometry.fraction:.6g} pillar)")]
-    radius = "pillar radius" if g.model == "lattice" else "contact zone"
+    radius = "pillar radius" if g.model == "lattice" or g.surface == "pillars" else "contact zone"
     rows += [
         ("elements", f"{s.elements}  (vertices {s.vertices}, surface elements {s.surface_elements})"),
         ("rim size asked", f"{model.rim_size:.4g} mm"),

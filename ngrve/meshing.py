@@ -28,7 +28,7 @@ from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell, placement_sector, sector_centres
 from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
 from geometry.probe import PillarRings, ProbeGeometry, grip_radius, probe
-from geometry.stats import MeshStatistics, mesh_statistics
+from geometry.stats import MeshStatistics, mesh_statistics, pillared_statistics
 
 from . import reference
 from .config import Config
@@ -140,7 +140,10 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
     band = rim_band(config)
     if band is not None:
         h = band.size  # the element size at the rim is the band's
-    if isinstance(geometry, ProbeGeometry):
+    if isinstance(geometry, ProbeGeometry) and geometry.rings is not None:
+        stats = pillared_statistics(mesh, geometry.rings.centres, config.geometry.pillar_radius,
+                                    PROBE_INTERFACE[0])
+    elif isinstance(geometry, ProbeGeometry):
         stats = mesh_statistics(mesh, geometry.contact_radius, *PROBE_INTERFACE)
     else:
         stats = mesh_statistics(mesh, geometry.pillar_radius, *LATTICE_INTERFACE)

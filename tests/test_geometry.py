@@ -14,7 +14,7 @@ from geometry.lattice import (CELL_KINDS, PROBE_PLACEMENTS, apex_to_pillar, axis
 from geometry import names as contract
 from geometry.probe import PillarRings, grip_radius, probe
 from ngrve import reference
-from geometry.stats import mesh_statistics
+from geometry.stats import mesh_statistics, pillared_statistics
 
 R_PILLAR = 0.070
 PITCHES = (0.268, 0.396, 0.652)  # SPEC: s + 2r for s = 0.128, 0.256, 0.512 mm
@@ -264,6 +264,11 @@ def test_probe_on_pillars_rings():
         (top if d < R_PILLAR - h else between if d > R_PILLAR + 4 * h else []).append(edge)
     assert 0.8 <= np.mean(top) / h <= 1.2, np.mean(top)
     assert np.mean(between) > 2 * h
+    # the statistics measure at the pillar rims (both pillars' tops), not at the zone's edge
+    stats = pillared_statistics(mesh, centres, R_PILLAR, "interface_contact")
+    assert 0.8 <= stats.rim_edge_length / h <= 1.2, stats.rim_edge_length
+    assert 0.8 * R_PILLAR / h <= stats.elements_along_radius <= 1.2 * R_PILLAR / h
+    assert stats.refined_surface_elements > 0
 
 
 def test_probe_rejects_contact_zone_beyond_grip():
