@@ -95,7 +95,9 @@ def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None,
     then not computed but recorded as "equivalent" to it. The margin: deltaf with
     ``cohesive.activation = "always"`` (the law acts within deltaf of the surface); else
     deltaf / 10 (only a touching point bonds, and contact acts at negative gaps only: the
-    margin keeps the path between accepted steps off the plane too). Heights run from the
+    margin keeps the path between accepted steps off the plane too). A run that stopped past
+    its peak (``peak_passed``) is the same run as far as it went, and its pull-off counts (see
+    :func:`summarise`), so it is reused too. Heights run from the
     shortest up, one pass each, for the spacings and meshes not settled yet."""
     folder = runs / f"{cell}-{'-'.join(map(str, meshes))}-{reading}-{preset}"
     folder.mkdir(parents=True, exist_ok=True)
@@ -126,7 +128,8 @@ def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None,
             case = ladders[key][i]
             row = done[case.number]
             height = case.values["geometry.pillar_height"]
-            if row.get("reason") == "separated" and row["lowest_z"] > margin - height:
+            settled = row.get("reason") == "separated" or row.get("peak_passed")
+            if settled and row["lowest_z"] > margin - height:
                 for taller in ladders[key][i + 1:]:
                     done[taller.number] = row | taller.values | {
                         "case": taller.number, "status": "equivalent", "same_as": case.number}
