@@ -56,8 +56,6 @@ def mesh_statistics(mesh, radius: float, refined: str = INTERFACE_PILLAR,
                     outside: str = INTERFACE_BACKING) -> MeshStatistics:
     """Statistics of an NGSolve mesh whose refined surface region ``refined`` (of radius
     ``radius``, mm) meets the surface region ``outside`` along the rim."""
-    from ngsolve import BND
-
     points = np.array([p.p for p in mesh.ngmesh.Points()])
     inner = _boundary_elements(mesh, {refined})
     outer = _boundary_elements(mesh, {outside})
@@ -70,16 +68,17 @@ def mesh_statistics(mesh, radius: float, refined: str = INTERFACE_PILLAR,
         rim_vertices = {v for s in inner for v in s} & {v for s in outer for v in s}
         rim = {e for e in inner_edges | _edges(outer) if rim_vertices & set(e)}
         along = float(len(inner))
-    return MeshStatistics(
-        dim=mesh.dim,
-        vertices=mesh.nv,
-        elements=mesh.ne,
-        surface_elements=sum(1 for _ in mesh.Elements(BND)),
-        refined_surface_elements=len(inner),
-        mean_edge_length_refined=h,
-        rim_edge_length=_mean_length(points, rim),
-        elements_along_radius=along,
-    )
+    return _statistics(mesh, len(inner), h, _mean_length(points, rim), along)
+
+
+def _statistics(mesh, refined: int, h: float, rim: float, along: float) -> MeshStatistics:
+    """The counts of ``mesh`` with the refined zone's figures."""
+    from ngsolve import BND
+
+    return MeshStatistics(dim=mesh.dim, vertices=mesh.nv, elements=mesh.ne,
+                          surface_elements=sum(1 for _ in mesh.Elements(BND)),
+                          refined_surface_elements=refined, mean_edge_length_refined=h,
+                          rim_edge_length=rim, elements_along_radius=along)
 
 
 # a vertex within RIM_TOL x the radius of a rim circle lies on it (Netgen places the vertices of
@@ -93,8 +92,6 @@ def pillared_statistics(mesh, centres, radius: float, refined: str) -> MeshStati
     part is the pillar tops (surface elements whose vertices are all within the rim of one
     pillar); ``rim_edge_length`` is the mean segment on the rim circles, and
     ``elements_along_radius`` the radius over the tops' mean edge."""
-    from ngsolve import BND
-
     points = np.array([p.p for p in mesh.ngmesh.Points()])
     xy = points[:, :2]
     c = np.asarray(centres, dtype=float).reshape(-1, 2)
@@ -108,13 +105,4 @@ def pillared_statistics(mesh, centres, radius: float, refined: str) -> MeshStati
     edges = _edges(tops)
     rim = {(a, b) for a, b in edges if on_rim[a] and on_rim[b] and nearest[a] == nearest[b]}
     h = _mean_length(points, edges)
-    return MeshStatistics(
-        dim=mesh.dim,
-        vertices=mesh.nv,
-        elements=mesh.ne,
-        surface_elements=sum(1 for _ in mesh.Elements(BND)),
-        refined_surface_elements=len(tops),
-        mean_edge_length_refined=h,
-        rim_edge_length=_mean_length(points, rim),
-        elements_along_radius=radius / h,
-    )
+    return _statistics(mesh, len(tops), h, _mean_length(points, rim), radius / h)

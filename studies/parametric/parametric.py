@@ -128,8 +128,7 @@ def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None,
             case = ladders[key][i]
             row = done[case.number]
             height = case.values["geometry.pillar_height"]
-            settled = row.get("reason") == "separated" or row.get("peak_passed")
-            if settled and row["lowest_z"] > margin - height:
+            if counts(row) and row["lowest_z"] > margin - height:
                 for taller in ladders[key][i + 1:]:
                     done[taller.number] = row | taller.values | {
                         "case": taller.number, "status": "equivalent", "same_as": case.number}
@@ -140,6 +139,16 @@ def run_group(reading: str, preset: str, meshes, cell: str, workers: int | None,
     for row in rows:
         row["reading"], row["preset"] = reading, preset
     return rows
+
+
+def counts(row: dict) -> bool:
+    """A run whose pull-off counts: separated, or stopped past its peak (``peak_passed``)."""
+    return row.get("reason") == "separated" or bool(row.get("peak_passed"))
+
+
+def output_name(converged: bool) -> str:
+    """The stem of the study's output files in studies/out."""
+    return "parametric_converged" if converged else "parametric"
 
 
 def level(row: dict, meshes) -> int:
@@ -159,8 +168,7 @@ def summarise(rows: list[dict], meshes=(6, 8, 10)) -> list[dict]:
         groups.setdefault(key, []).append(r)
     out = []
     for (reading, preset, s, h), rs in sorted(groups.items()):
-        ok = [r for r in rs if r["status"] != "failed"
-              and (r.get("reason") == "separated" or r.get("peak_passed"))]
+        ok = [r for r in rs if r["status"] != "failed" and counts(r)]
         F = [float(r["pull_off_force"]) for r in ok]
         S = [float(r["apparent_pull_off_stress"]) for r in ok]
         contact = max((r["contact_max"] for r in ok), default=math.nan)
@@ -270,7 +278,7 @@ def figures(summary: list[dict], rows: list[dict], sigma_n: float, meshes=(6, 8,
     axes[1].set_xlabel("configuration (Table 2)")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    name = "parametric_converged" if converged else "parametric"
+    name = output_name(converged)
     files["fig8"] = str(OUT / f"{name}_fig8.png")
     fig.savefig(files["fig8"], dpi=120)
     ax9.axhline(1e3 * sigma_n, color="k", ls="--", lw=1, label="sigma_n (czm3)")
@@ -360,7 +368,7 @@ def main(argv=None) -> dict:
     print("\n".join(lines))
     OUT.mkdir(exist_ok=True)
     files = figures(summary, rows, load_config(None, []).cohesive.strength, meshes, args.converged)
-    name = "parametric_converged" if args.converged else "parametric"
+    name = output_name(args.converged)
     with open(OUT / f"{name}.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(summary[0]))
         writer.writeheader()
