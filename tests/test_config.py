@@ -555,6 +555,20 @@ def test_fidelity_presets_set_the_rim_band(cell, bands):
     assert (custom.fidelity, custom.rim_band_elements, custom.rim_band_inner) == ("custom", 3, 3.0)
 
 
+def test_fidelity_presets_skip_a_band_no_finer_than_the_rim():
+    """A sharp rim with a long cohesive zone (czm1, l = 0.034 mm; czm2, 0.142 mm): the band of
+    l / n would be coarser than the rim size r / 10 = 0.007 mm, so the preset builds none (it was
+    an error before); with the 7 um fillet the band of fillet / n is finer and stays."""
+    for preset, length in (("czm1", 0.034), ("czm2", 0.142)):
+        for fidelity, n in (("standard", 2), ("reference", 8)):
+            c = load_config(None, ["geometry.cell=axisym", "geometry.rim_fillet=0",
+                                   f"cohesive.preset={preset}", f"mesh.fidelity={fidelity}"])
+            assert c.mesh.rim_band_elements == (0 if length / n >= 0.007 else n)
+            assert Config.from_toml(c.to_toml()) == c
+    kept = load_config(None, ["geometry.cell=axisym", "cohesive.preset=czm2", "mesh.fidelity=reference"])
+    assert kept.mesh.rim_band_elements == 8
+
+
 def test_fidelity_conflicts_name_the_key():
     with pytest.raises(ConfigError) as err:
         load_config(None, ["mesh.fidelity=standard", "mesh.rim_band_elements=3"])
