@@ -13,6 +13,12 @@
 - Kendall, rigid flat punch of radius a on a half-space: F = sqrt(8 pi E* w a^3)
   (cohesive zone << a)
 - strength limit of a flat punch: F = sigma pi a^2 (cohesive zone >> a)
+- between the two, the rigid flat punch on a linear half-space with the bilinear law, F / F_Kendall
+  against a / l (SPEC: axisymmetric ring-collocation boundary elements, converged to 0.02%),
+  tabulated in :data:`BILINEAR_FLAT_PUNCH`, and the Dugdale (constant-traction) closed form
+  :func:`dugdale_flat_punch_ratio`: bonded core radius c, m = a / c,
+      F = 2 sigma (c sqrt(a^2 - c^2) + a^2 arccos(c / a)),
+      (4 sigma c / (pi E*)) (sqrt(m^2 - 1) arccos(1 / m) - m + 1) = w / sigma at pull-off
 - Hillerborg cohesive-zone length l = E* w / sigma^2 (its home is :mod:`ngrve.lengths`;
   re-exported here as :func:`cohesive_zone_length`)
 
@@ -29,7 +35,11 @@ from .lengths import cohesive_zone_length
 
 __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
            "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
-           "maugis_parameter", "strength_limit"]
+           "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio"]
+
+# F / F_Kendall of the rigid flat punch with the bilinear law at a / l (SPEC "Analytic anchors")
+BILINEAR_FLAT_PUNCH = {0.25: 0.301, 0.5: 0.410, 1.0: 0.540, 2.0: 0.675, 4.0: 0.793, 8.0: 0.880,
+                       16.0: 0.935}
 
 
 def hertz_force(E_star: float, R: float, d: float) -> float:
@@ -82,3 +92,27 @@ def kendall_pull_off(E_star: float, w: float, a: float) -> float:
 def strength_limit(sigma: float, a: float) -> float:
     """Flat punch whose cohesive zone exceeds its radius: sigma pi a^2 (N)."""
     return sigma * math.pi * a**2
+
+
+def dugdale_flat_punch_ratio(a_over_l: float) -> float:
+    """F / F_Kendall of the rigid flat punch with a Dugdale (constant traction sigma) zone at
+    a / l, l = E* w / sigma^2 (SPEC's closed form: the edge opening reaches w / sigma at the
+    pull-off; the core radius c found by bisection on m = a / c)."""
+    if a_over_l <= 0:
+        raise ValueError(f"a_over_l must be > 0, got {a_over_l!r}")
+    # units: a = a_over_l, l = 1, E* = 1, w = 1, sigma = 1 (the ratio is dimensionless)
+    a = a_over_l
+
+    def edge_opening(m: float) -> float:
+        c = a / m
+        return 4 * c / math.pi * (math.sqrt(m * m - 1) * math.acos(1 / m) - m + 1)
+
+    lo, hi = 1.0, 2.0
+    while edge_opening(hi) < 1.0:
+        lo, hi = hi, 2 * hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if edge_opening(mid) < 1.0 else (lo, mid)
+    c = a / (0.5 * (lo + hi))
+    force = 2 * (c * math.sqrt(a * a - c * c) + a * a * math.acos(c / a))
+    return force / math.sqrt(8 * math.pi * a**3)

@@ -319,6 +319,43 @@ def test_rim_band_core_fast(tmp_path):
     assert row["dofs"] < 0.6 * 4192
 
 
+def test_anchors_fast():
+    """The bilinear flat punch at small strain (w = 3e-8 N/mm) against SPEC's boundary-element
+    curve, at a / l = 1 (10 and 20 el/r) and 8 (rim band l / 2 and l / 4), and the strength
+    limit (l = 86 a), about 30 s. At the finer level each is within 0.3% of its anchor (the
+    table's three digits are 0.1%; measured -0.05%, +0.07%); the two levels differ by under
+    0.2% (measured 0.04%, 0.09%); the strength limit is approached from below, within 1%
+    (measured -0.27%)."""
+    study = _load("anchors")
+    result = study.main(["--fast"])
+    assert all(r["finished"] for r in result["rows"])
+    fams = {(f["case"], f["a_over_l"]): f for f in result["families"]}
+    for x in (1.0, 8.0):
+        f = fams[("bilinear punch", x)]
+        assert f["anchor"] == study.reference.BILINEAR_FLAT_PUNCH[x]
+        assert abs(f["finest_error"]) < 0.003, f
+        assert abs(f["differences"][0]) / f["ratios"][-1] < 0.002, f
+    strength = next(f for (case, _), f in fams.items() if case == "strength limit")
+    assert -0.01 < strength["finest_error"] < 0
+
+
+def test_kendall_deficit_halves_with_the_cohesive_zone():
+    """Beyond the boundary-element table the bilinear punch approaches Kendall from below with
+    a deficit 1 - F / F_Kendall proportional to l / a (the table's own trend: 0.120 -> 0.065 from
+    a / l = 8 to 16). At a / l = 32 and 64 (small strain, rim band l / 4, about 15 s): both below
+    Kendall, the deficit at 64 within 0.4-0.6 of that at 32 (measured 0.0327 and 0.0160: 0.49),
+    and within 3.5% of Kendall at a / l = 64 (measured 1.60%)."""
+    study = _load("anchors")
+    folder = study.OUT / "anchors"
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = [study.flat_punch(x, 1, folder) for x in (32.0, 64.0)]
+    assert all(r["finished"] for r in rows)
+    deficits = [1 - r["ratio"] for r in rows]
+    assert all(d > 0 for d in deficits)
+    assert 0.4 < deficits[1] / deficits[0] < 0.6, deficits
+    assert deficits[1] < 0.035
+
+
 def test_make_report_collects(tmp_path, monkeypatch):
     """The report assembles every study's section from the study outputs (here written by the
     test, one per study with a figure, so that it does not depend on which study tests ran
