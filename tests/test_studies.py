@@ -308,9 +308,9 @@ def test_rim_band_fast():
 
 def test_rim_band_core_fast(tmp_path):
     """The 3.5 um fillet with a fillet-scale core (n = 4, 2316 DOFs, about 20 s) against its
-    stored converged value (core band n = 8; the uniform band's n = 4 and 8 agree within
-    0.05%): within 0.1% (measured 0.07% below), and the core halves the uniform band's DOFs
-    (4192 at n = 4)."""
+    stored converged value (core band n = 16, 0.19745 ± 0.00013 over n = 4 / 8 / 16; the
+    uniform band's n = 4 and 8 agree within 0.05%): within 0.1% (measured 0.03% below), and
+    the core halves the uniform band's DOFs (4192 at n = 4)."""
     study = _load("rim_band")
     stored = study.reference("axisym_nominal_fillets")["rows"]["3.5"]
     row = study.run(0.0035, 4, tmp_path, core=3.0)
