@@ -291,6 +291,17 @@ def test_thickness_fast():
     assert all(abs(r["change"]) < 0.03 for r in rows)
 
 
+@pytest.mark.slow
+def test_thickness_converged():
+    """The axisymmetric cell at the standard and reference presets, 0.3-2 mm (8 runs, about
+    40 s): the converged pull-off changes from 0.6 mm by under 0.1% (measured at most 0.02%),
+    and each change is within its two mesh bars."""
+    rows = _load("thickness").main(["--converged"])["rows"]
+    assert all(r["finished"] for r in rows)
+    assert all(abs(r["change"]) < 0.001 for r in rows)
+    assert all(abs(r["change"]) <= r["change_error"] for r in rows if r["thickness"] != 0.6)
+
+
 def test_rim_band_fast():
     """Axisymmetric nominal cell with the rim band at n = 1 and 2 (7 um fillet, about 35 s): both
     separate, the finer band has the finer rim element, and its pull-off is nearer the finest
