@@ -60,6 +60,9 @@ def stored_lines() -> str:
         lines.append(f"- sharp rim, ways through the compression tried ({sharp['config']}):")
         lines += [f"  - {row}" for row in sharp["rows"]]
         lines.append(f"  - {sharp['note']}")
+        if "sharp_estimate" in sharp:
+            est = sharp["sharp_estimate"]
+            lines.append(f"  - sharp rim, where it separates: {est['value']:.4f} ± {est['spread']:.4f} mN ({est['note']})")
     wedge = refs.get("wedge_nominal_rim_band")
     if wedge:
         rows = ", ".join(f"n = {n}: {row['pull_off_force']:.5f} mN ({row['dofs']} DOFs, {row['wall_s']} s)"
