@@ -317,6 +317,25 @@ def test_rim_band_fast():
     assert abs(fine["pull_off_force"] / ref - 1) < 0.01
 
 
+def test_axisym_rim_band_family_converges(tmp_path):
+    """The convergence family of the default 7 um rim on the axisymmetric cell: rim band
+    n = 4, 8, 16 (element 1.75, 0.875, 0.44 um; core of 3 fillets; about 50 s). The differences
+    are monotone and shrink with an observed order of at least 1 (measured -0.00068, -0.00003
+    mN, p = 4.5), and the Richardson estimate agrees with the independent wide-band reference
+    (studies/data/references.json, axisym_nominal_rim_band's family) within the sum of the two
+    error bars (measured 0.185738 against 0.18579, bars 0.00003 and 0.00003)."""
+    import math
+
+    study = _load("rim_band")
+    rows = [study.run(0.007, n, tmp_path, core=3.0) for n in (4, 8, 16)]
+    assert all(r["finished"] for r in rows), [r["reason"] for r in rows]
+    e = study.extrapolate([r["pull_off_force"] for r in rows])
+    assert e["monotone"] and e["order"] >= 1, e
+    ref = study.reference("fidelity_references")["axisym"]
+    assert math.isfinite(e["estimate"])
+    assert abs(e["estimate"] - ref["value"]) <= e["error"] + ref["error_bar"], (e, ref)
+
+
 def test_rim_band_core_fast(tmp_path):
     """The 3.5 um fillet with a fillet-scale core (n = 4, 2316 DOFs, about 20 s) against its
     stored converged value (core band n = 16, 0.19745 ± 0.00013 over n = 4 / 8 / 16; the
