@@ -149,8 +149,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         axisymmetric cell and 0 / 2 / 4 on the 3D cells (draft = no band: the default mesh).
         Their measured errors against the converged references and their times are in README
         ("Fidelity presets"). Where the band's element would not be finer than the rim size
-        r / 10 (a cohesive zone longer than 2 r / 10 or 8 r / 10 at the standard and reference
-        presets, e.g. czm1 and czm2), the preset builds no band. A preset's key left at its
+        r / 10 (min(rim_fillet, l) >= n r / 10, as for a sharp rim with czm1 or czm2, l = 0.034
+        and 0.142 mm), the preset builds no band. A preset's key left at its
         default takes the preset's value; one set to another value is an error.
     ``interface_order = 0``
         Integer >= 0: order k of the interface quadrature whose points carry the damage
@@ -247,8 +247,8 @@ Every invalid value raises :class:`~ngrve.errors.ConfigError` whose ``key`` is t
 """
 
 import dataclasses
-import math
 import logging
+import math
 import os
 import re
 import tomllib
@@ -839,20 +839,20 @@ class Config:
                               f"only (allowed for geometry.model = {self.geometry.model!r}: custom)")
         axisym, solid = FIDELITY_BANDS[m.fidelity]
         n = axisym if self.geometry.cell == "axisym" else solid
-        inner, outer = FIDELITY_BAND_WIDTH
-        h = self.geometry.pillar_radius / 10.0
-        scale = self.cohesive.cohesive_zone_length(self.material.E_star)
-        if self.geometry.rim_fillet > 0:
-            scale = min(scale, self.geometry.rim_fillet)
-        if n > 0 and scale / n >= h:
-            # a long cohesive zone (czm1, czm2, small strengths): the rim size h = r / 10 is
-            # already finer than the band would be, so the preset builds no band
-            log.info("mesh.fidelity = %r: the band element %.4g mm would not be finer than the rim "
-                     "size %.4g mm; no rim band", m.fidelity, scale / n, h)
-            n = 0
         preset = {"elements_per_radius": 10.0, "elements_in_cohesive_zone": 0.0,
                   "rim_band_elements": float(n), "rim_band_core": 0.0}
         if n > 0:
+            trial = dataclasses.replace(m, **preset)
+            size = trial.rim_band(self.geometry, self.material, self.cohesive)[2]
+            h = trial.rim_size(self.geometry, self.material, self.cohesive)
+            if size >= h:
+                # a long cohesive zone (czm1, czm2, small strengths): the rim size h = r / 10 is
+                # already finer than the band would be, so the preset builds no band
+                log.info("mesh.fidelity = %r: the band element %.4g mm would not be finer than the "
+                         "rim size %.4g mm; no rim band", m.fidelity, size, h)
+                preset["rim_band_elements"] = 0.0
+        if preset["rim_band_elements"] > 0:
+            inner, outer = FIDELITY_BAND_WIDTH
             preset.update(rim_band_inner=inner, rim_band_outer=outer)
         defaults = MeshConfig()
         for name, value in preset.items():

@@ -102,11 +102,10 @@ def flat_punch(a_over_l: float, level: int, folder: pathlib.Path, work: float = 
     row = _run(config)
     kendall = reference.kendall_pull_off(E_STAR, work, A)
     case = "bilinear punch" if work == W_SMALL else f"strain, w = {work:g} N/mm"
+    tabulated = a_over_l in reference.BILINEAR_FLAT_PUNCH
     row.update(case=case, a_over_l=a_over_l, level=level, mesh=label, size=size, work=work,
-               ratio=row["pull_off_force"] / kendall, anchor=reference.BILINEAR_FLAT_PUNCH.get(a_over_l),
-               anchor_name="boundary elements" if a_over_l in reference.BILINEAR_FLAT_PUNCH else "Kendall")
-    if row["anchor"] is None:
-        row["anchor"] = 1.0
+               ratio=row["pull_off_force"] / kendall, anchor=reference.BILINEAR_FLAT_PUNCH.get(a_over_l, 1.0),
+               anchor_name="boundary elements" if tabulated else "Kendall")
     return row
 
 

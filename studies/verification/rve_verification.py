@@ -52,7 +52,8 @@ def run_cell(cell: str, meshes, workers: int | None) -> list[dict]:
 
 def converged() -> dict[str, dict]:
     """Each law on the axisymmetric cell at the standard and reference presets:
-    {preset: {"value": F_reference, "error": |F_reference - F_standard|, "finished": ...}} (N)."""
+    {preset: {"value": F_reference, "error": |F_reference - F_standard|, "finished": ...,
+    "length": l (mm)}} (N)."""
     folder = OUT / "rve" / "axisym-converged"
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -65,7 +66,8 @@ def converged() -> dict[str, dict]:
             sim = simulate(config)
             forces[f], done, dofs = sim.result.pull_off_force, done and sim.result.completed, sim.dofs
         out[p] = {"value": forces["reference"], "error": abs(forces["reference"] - forces["standard"]),
-                  "standard": forces["standard"], "finished": done, "dofs": dofs}
+                  "standard": forces["standard"], "finished": done, "dofs": dofs,
+                  "length": config.cohesive.cohesive_zone_length(config.E_star)}
     return out
 
 
@@ -78,9 +80,8 @@ def _ratio(a: dict, b: dict) -> tuple[float, float]:
 def converged_lines(conv: dict[str, dict]) -> list[str]:
     lines = ["| law | l (mm) | DOFs (reference) | converged pull-off (mN) ± mesh error | standard preset (mN) |",
              "|---|---|---|---|---|"]
-    lengths = {"czm1": 0.034, "czm2": 0.142, "czm3": 0.0089, "czm4": 0.015}
     for p, c in conv.items():
-        lines.append(f"| {p} | {lengths[p]} | {c['dofs']} | {1e3 * c['value']:.5f} ± {1e3 * c['error']:.5f} | "
+        lines.append(f"| {p} | {c['length']:.3g} | {c['dofs']} | {1e3 * c['value']:.5f} ± {1e3 * c['error']:.5f} | "
                      f"{1e3 * c['standard']:.5f} |")
     lines.append("")
     for a, b in (("czm1", "czm2"), ("czm3", "czm4")):

@@ -10,11 +10,13 @@ indentation around the pillar, and the grip displacement at the preload hardly d
 thickness (measured: within 0.3%). The pull-off moves by up to 2.5% over 0.3-2 mm on the wedge at
 6 el/r, not monotonically: the size of the scatter between the paper's meshes (6/8/10 el/r:
 0.1850/0.1848/0.1813 mN), so within this resolution the thickness the paper left out does not
-matter; converged (``--converged``, reference preset) it moves by at most 0.02% (0.18576,
-0.18578, 0.18575, 0.18582 mN at 0.3, 0.6, 1.0, 2.0 mm), and the wedge's 2.5% is mesh error. ``--converged``: the axisymmetric cell at the ``mesh.fidelity`` presets standard and
-reference (rim band l / 2 and l / 8), 0.3, 0.6, 1.0 and 2.0 mm, each pull-off with its change
-from standard to reference as its mesh error, so that the thickness effect is measured above
-the mesh's. Writes studies/out/thickness.md.
+matter.
+
+``--converged``: the axisymmetric cell at the ``mesh.fidelity`` presets standard and reference
+(rim band l / 2 and l / 8), 0.3, 0.6, 1.0 and 2.0 mm, each pull-off with its change from
+standard to reference as its mesh error, so that the thickness effect is measured above the
+mesh's. Measured: at most 0.02% (0.18576, 0.18578, 0.18575, 0.18582 mN), so the wedge's 2.5% is
+mesh error. Writes studies/out/thickness.md.
 """
 
 from __future__ import annotations
@@ -29,9 +31,10 @@ from ngrve.simulate import simulate
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 
 
-def _run(cell: str, mesh_keys: list[str], t: float, path: pathlib.Path) -> dict:
-    config = load_config(None, [f"geometry.cell={cell}", *mesh_keys, f"geometry.substrate_thickness={t}",
-                                "solver.threads=1", "output.snapshot_every=0", f"output.file={path}"])
+def _run(cell: str, keys: list[str], t: float, path: pathlib.Path) -> dict:
+    """One run of ``cell`` with the config ``keys`` (mesh, solver) at substrate thickness t (mm)."""
+    config = load_config(None, [f"geometry.cell={cell}", *keys, f"geometry.substrate_thickness={t}",
+                                "output.snapshot_every=0", f"output.file={path}"])
     t0 = time.perf_counter()
     sim = simulate(config)
     r = sim.result
@@ -48,7 +51,8 @@ def converged(thicknesses=(0.3, 0.6, 1.0, 2.0)) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
     for t in thicknesses:
-        runs = {f: _run("axisym", [f"mesh.fidelity={f}"], t, folder / f"axisym-{f}-{t:g}.h5")
+        runs = {f: _run("axisym", [f"mesh.fidelity={f}", "solver.threads=1"], t,
+                        folder / f"axisym-{f}-{t:g}.h5")
                 for f in ("standard", "reference")}
         ref = runs["reference"]
         rows.append({**ref, "standard": runs["standard"]["pull_off_force"],
@@ -85,18 +89,7 @@ def main(argv=None) -> dict:
     cell, n, thicknesses = ("axisym", 10, (0.3, 0.6, 1.2)) if args.fast else ("wedge", 6, (0.3, 0.6, 1.0, 2.0))
     folder = OUT / "thickness"
     folder.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for t in thicknesses:
-        config = load_config(None, [f"geometry.cell={cell}", f"mesh.elements_per_radius={n}",
-                                    f"geometry.substrate_thickness={t}", "output.snapshot_every=0",
-                                    f"output.file={folder / f'{cell}-{t:g}.h5'}"])
-        t0 = time.perf_counter()
-        sim = simulate(config)
-        r = sim.result
-        rows.append({"thickness": t, "pull_off_force": r.pull_off_force, "finished": r.completed,
-                     "preload_displacement": r.max_compression_displacement,
-                     "pull_off_displacement": r.pull_off_displacement, "dofs": sim.dofs,
-                     "wall": time.perf_counter() - t0})
+    rows = [_run(cell, [f"mesh.elements_per_radius={n}"], t, folder / f"{cell}-{t:g}.h5") for t in thicknesses]
     ref = next(r for r in rows if r["thickness"] == 0.6)["pull_off_force"]
     lines = ["| substrate thickness (mm) | DOFs | pull-off per pillar (mN) | vs 0.6 mm | grip at preload (mm) "
              "| grip at pull-off (mm) | wall s |", "|---|---|---|---|---|---|---|"]
