@@ -7,6 +7,9 @@ analytic distance, evaluated as NGSolve CoefficientFunctions at points of a tiny
 - continuity across z = 0 and rho = r (and z = -f, rho = r - f with a fillet);
 - the lattice centre lists: the gap of random points of each cell equals the brute-force
   distance to every pillar within 3 pitches;
+- the entry face: inside the pillar the distance to the face a point came through (top or
+  side wall), outside it the signed distance whatever the face; which face a point outside is
+  beside;
 - the flat probe surface.
 """
 
@@ -190,6 +193,74 @@ def test_continuity(mesh, f):
         np.testing.assert_allclose(lo, hi, rtol=0, atol=TOL)
         lo, hi = gap_axi(mesh, surf, r0 - d, z), gap_axi(mesh, surf, r0 + d, z)
         np.testing.assert_allclose(lo, hi, rtol=0, atol=TOL)
+
+
+# --------------------------------------------------------------------------------------------
+# Entry face
+# --------------------------------------------------------------------------------------------
+
+
+def gap_side(mesh, surface, rho, z, side, centre=(0.15, -0.1)):
+    """The 3D and axisymmetric gap with the entry face ``side`` (0 / 1) at (rho, z)."""
+    rho, z = np.broadcast_arrays(np.asarray(rho, float), np.asarray(z, float))
+    phi = rng.uniform(0, 2 * np.pi, rho.shape)
+    x, y = centre[0] + rho * np.cos(phi), centre[1] + rho * np.sin(phi)
+    side = ng.CF(float(side))
+    g3 = evaluate(mesh, surface.gap(ng.x, ng.y, ng.z, side=side), x, y, z)
+    axi = PillarArray(surface.radius, surface.height, fillet=surface.fillet)
+    ga = evaluate(mesh, axi.gap_axisymmetric(ng.x, ng.z, side=side), rho, 0.0, z)
+    return g3, ga
+
+
+@pytest.mark.parametrize("f", (0.0, 0.007))
+def test_entry_face_inside_the_pillar(mesh, f):
+    """Under the top of the (shrunk) pillar the gap is the distance to the entry face: z + f
+    through the top, rho - (r - f) through the side wall, whichever is nearer; minus f."""
+    surf = PillarArray(R, H, centres=((0.15, -0.1),), fillet=f)
+    rho = rng.uniform(0.0, (R - f) * 0.999, 80)
+    z = -f - rng.uniform(1e-4, 0.5 * H, 80)
+    for side, expect in ((0, z + f - f), (1, rho - (R - f) - f)):
+        g3, ga = gap_side(mesh, surf, rho, z, side)
+        np.testing.assert_allclose(g3, expect, rtol=0, atol=TOL)
+        np.testing.assert_allclose(ga, expect, rtol=0, atol=TOL)
+    # near the edge the two differ: the top is not the nearest face of a point pushed through
+    # it beside the side wall
+    near = (R - f - rho < -(z + f))
+    assert near.any() and (~near).any()
+
+
+@pytest.mark.parametrize("f", (0.0, 0.007))
+def test_entry_face_outside_is_the_signed_distance(mesh, f):
+    """Outside the pillar (over the top, round the rim, beside it, above the backing) the entry
+    face changes nothing."""
+    surf = PillarArray(R, H, centres=((0.15, -0.1),), fillet=f)
+    rho = np.concatenate([rng.uniform(0.0, R, 40), rng.uniform(R * 1.001, 0.4, 80)])
+    z = np.concatenate([rng.uniform(1e-4, 0.09, 40), rng.uniform(-0.9 * H, 0.09, 80)])
+    outside = np.ones_like(z, dtype=bool)
+    signed, _ = gap_both(mesh, surf, rho, z, centre=(0.15, -0.1))
+    outside &= signed > 0
+    assert outside.sum() > 80
+    for side in (0, 1):
+        g3, ga = gap_side(mesh, surf, rho[outside], z[outside], side)
+        np.testing.assert_allclose(g3, signed[outside], rtol=0, atol=TOL)
+        np.testing.assert_allclose(ga, signed[outside], rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize("f", (0.0, 0.007))
+def test_beside_the_side_wall(mesh, f):
+    """1 outside the (shrunk) pillar's radius below its top, 0 over the top and above it."""
+    surf = PillarArray(R, H, centres=((0.15, -0.1),), fillet=f)
+    axi = PillarArray(R, H, fillet=f)
+    rho = np.concatenate([rng.uniform(R - f + 1e-4, 0.4, 40), rng.uniform(0.0, 0.4, 40)])
+    z = np.concatenate([-f - rng.uniform(1e-4, 0.9 * H, 40), -f + rng.uniform(1e-4, 0.1, 40)])
+    expect = np.repeat([1.0, 0.0], 40)
+    phi = rng.uniform(0, 2 * np.pi, rho.shape)
+    x, y = 0.15 + rho * np.cos(phi), -0.1 + rho * np.sin(phi)
+    np.testing.assert_array_equal(evaluate(mesh, surf.beside(ng.x, ng.y, ng.z), x, y, z), expect)
+    np.testing.assert_array_equal(
+        evaluate(mesh, axi.beside_axisymmetric(ng.x, ng.z), rho, 0.0, z), expect)
+    flat = FlatSurface()
+    assert np.all(evaluate(mesh, flat.beside(ng.x, ng.y, ng.z), x, y, z) == 0)
 
 
 # --------------------------------------------------------------------------------------------

@@ -267,3 +267,25 @@ def test_steps_collapsing_before_the_peak_do_not_cut_the_rise():
     forces = [r.force for r in sim.result.history]
     k = int(np.argmax(forces))
     assert forces[k + 1] < forces[k]  # the recorded peak is followed by a falling force
+
+
+def test_sharp_rim_separates_at_three_band_levels():
+    """The paper's sharp rim, nominal axisymmetric cell (czm3), rim band l / 2, l / 4, l / 8
+    (1002 / 1624 / 2944 DOFs, about 25 s in all): every run goes through the preload and
+    separates. With the nearest face as the contact face inside the pillar, points pressed
+    through the top beside the edge were pushed out round it and band l / 8 stopped in
+    compression (d = -0.0185 mm); the entry face (ngrve.physics.surfaces) carries it through.
+    Each pull-off is within 5% of the small-strain bilinear flat punch of SPEC at a / l = 7.9,
+    0.878 F_Kendall = 0.200 mN (measured -3.0%, -2.3%, -0.9%: the sharp rim is not converged,
+    see studies/REPORT.md)."""
+    a, w, e_star = 0.07, 3.0e-4, 0.02
+    length = e_star * w / 0.026**2
+    table = reference.BILINEAR_FLAT_PUNCH
+    ratio = float(np.interp(a / length, list(table), list(table.values())))
+    anchor = ratio * reference.kendall_pull_off(e_star, w, a)
+    assert anchor == pytest.approx(0.200e-3, rel=0.003)  # SPEC's figure
+    for n in (2, 4, 8):
+        sim = _run("geometry.cell=axisym", "geometry.rim_fillet=0", f"mesh.rim_band_elements={n}",
+                   "solver.threads=1")
+        assert sim.result.completed, (n, sim.result.reason)
+        assert sim.result.pull_off_force == pytest.approx(anchor, rel=0.05), n

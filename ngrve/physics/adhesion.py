@@ -314,8 +314,8 @@ class AdhesionProblem:
         last = self.interface.history.last_fields()
         older = not all(name in data for name in last)  # written before bonds were interpolated
         for name, vec in target.items():
-            if older and name in last:
-                continue
+            if (older and name in last) or (name == "entry_side" and name not in data):
+                continue  # written before it was kept: computed below
             key = name if name in data or name not in _OLD_NAMES else _OLD_NAMES[name]
             values = np.asarray(data[key])
             if values.shape != (vec.size,):
@@ -325,6 +325,8 @@ class AdhesionProblem:
         self.grip_displacement = float(np.asarray(data["grip_displacement"]))
         if older:
             self.interface.remember()
+        elif "entry_side" not in data:
+            self.interface.update_entry_side()
 
     def save(self):
         vec = self.field.gfu.vec.CreateVector()

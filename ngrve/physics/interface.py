@@ -4,7 +4,8 @@ At a point X of the substrate's interface faces (reference area dA, names of
 :mod:`geometry.names`), displaced by u (mm):
 
 - the gap g = g(X + u) (mm), the signed distance to the rigid surface of :mod:`ngrve.physics.surfaces`
-  (negative = penetration); its unit normal n = grad g / |grad g| (central differences);
+  (negative = penetration), inside the rigid body the distance to the face the point came
+  through (its entry face); its unit normal n = grad g / |grad g| (central differences);
 - the slip since bonding s = (x - x_b) - ((x - x_b) . n_b) n_b, |s|^2 (mm^2), with the position
   x_b and surface normal n_b where the point touched: a point whose gap closed during a step
   (g_n > 0 at the last accepted step, g <= 0 now) bonds, at the step's end, at the linear
@@ -15,9 +16,15 @@ At a point X of the substrate's interface faces (reference area dA, names of
 
 History per interface quadrature point (:class:`InterfaceHistory`, on an
 ``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
-bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, and the gap, position and
-surface normal at the last accepted step (g_n, x_n, n_n); it changes only when a step is
-accepted (:meth:`Interface.commit`).
+bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, the gap, position and
+surface normal at the last accepted step (g_n, x_n, n_n), and the entry face (0/1: the face
+of the rigid body nearest the point when it was last outside, ``surfaces.PillarArray.beside``;
+kept while it is inside); it changes only when a step is accepted (:meth:`Interface.commit`).
+
+The entry face matters at a sharp rim only. With the nearest face, the point of the nominal
+axisymmetric cell (czm3, sharp rim, band l / 8, n = 8) pressed 0.19 um through the top
+0.06 um from the edge was pushed out sideways, round the edge: the substrate slid round it
+and frictionless contact stopped at d = -0.0068 mm, against -0.0209 mm with the entry face.
 
 Bonding where the point touched makes the bonds independent of the compression step. Its
 effect was small: nominal axisymmetric cell (10 el/r, 7 um fillet, czm3, interface rule of
@@ -107,6 +114,7 @@ class InterfaceHistory:
         self.g_last = ng.GridFunction(self.space, "last_gap")
         self.x_last = [ng.GridFunction(self.space, f"last_position_{i}") for i in range(dim)]
         self.n_last = [ng.GridFunction(self.space, f"last_normal_{i}") for i in range(dim)]
+        self.side = ng.GridFunction(self.space, "entry_side")
         self._scratch = ng.GridFunction(self.space)
 
     def values(self, cf) -> np.ndarray:
@@ -120,6 +128,7 @@ class InterfaceHistory:
         fields.update({f"bond_position_{i}": gf for i, gf in enumerate(self.x_bond)})
         fields.update({f"bond_normal_{i}": gf for i, gf in enumerate(self.n_bond)})
         fields.update(self.last_fields())
+        fields["entry_side"] = self.side
         return fields
 
     def last_fields(self) -> dict[str, ng.GridFunction]:
@@ -160,6 +169,10 @@ class Interface:
         self.gap_cf = self.gap(u).Compile()
         self.separation_cf = self.separation(u).Compile()
         self.bond_cfs = [cf.Compile() for cf in list(self.position(u)) + self._normal(u)]
+        x = self.position(u)
+        beside = (self.surface.beside_axisymmetric(*x) if self.axisymmetric
+                  else self.surface.beside(*x))
+        self.beside_cf = beside.Compile()
         self._start()
 
     # --- kinematics (of trial functions or of the solution) ----------------------------------
@@ -169,7 +182,10 @@ class Interface:
         return tuple(X[i] + u[i] for i in range(len(u)))
 
     def _gap_at(self, x):
-        return self.surface.gap_axisymmetric(*x) if self.axisymmetric else self.surface.gap(*x)
+        side = self.history.side
+        if self.axisymmetric:
+            return self.surface.gap_axisymmetric(*x, side=side)
+        return self.surface.gap(*x, side=side)
 
     def gap(self, u):
         """The gap g(X + u) (CF)."""
@@ -232,9 +248,17 @@ class Interface:
         h.e_last.Set(self.separation_cf, definedon=self.region)
         self.remember(gap)
 
+    def update_entry_side(self) -> None:
+        """The entry face of each point from the accepted state: where the point is outside
+        the rigid body (g_n > 0), the face it is beside; inside, the one it had."""
+        h = self.history
+        side = h.side.vec.FV().NumPy()
+        outside = h.g_last.vec.FV().NumPy() > 0
+        side[outside] = h.values(self.beside_cf)[outside]
+
     def remember(self, gap: np.ndarray | None = None) -> None:
-        """Keep gap, position and normal of the accepted state (g_n, x_n, n_n); ``gap``: its
-        gaps where already evaluated."""
+        """Keep gap, position and normal of the accepted state (g_n, x_n, n_n) and the entry
+        faces; ``gap``: its gaps where already evaluated."""
         h = self.history
         if gap is None:
             h.g_last.Set(self.gap_cf, definedon=self.region)
@@ -242,6 +266,7 @@ class Interface:
             h.g_last.vec.FV().NumPy()[:] = gap
         for store, cf in zip(h.x_last + h.n_last, self.bond_cfs):
             store.Set(cf, definedon=self.region)
+        self.update_entry_side()
 
     def _bond(self, new: np.ndarray, gap: np.ndarray | None = None) -> None:
         """Bond the points ``new`` (mask): store position and surface normal where each touched,

@@ -13,7 +13,20 @@ in z = 0. With s = rho - r the signed distance is
 exact for convex pillars on a lattice, continuous everywhere, and differentiated by NGSolve for
 the contact normal. A rim rounded with radius f (``fillet``) is the Minkowski sum of the pillar
 shrunk by f with a ball of radius f: its distance is that of the shrunk sharp pillar minus f
-(exact outside the pillar), which makes the normal turn smoothly around the rim. The nearest axis is searched among the pillar centres that can be nearest to
+(exact outside the pillar), which makes the normal turn smoothly around the rim.
+
+Inside the pillar the nearest face is not the face a penetrating point came through: near the
+convex rim edge a point pressed a little through the top is nearer the side wall, and its
+contact force would push it out sideways, round the edge, instead of back up. With the entry
+face ``side`` (a history field: 0 = it came through the top, 1 = through the side wall) the
+distance inside the pillar is that to its entry face,
+
+    s <= 0, z < 0:  g = z (side = 0) or g = s (side = 1),
+
+equal to the signed distance wherever that face is the nearer one (everywhere but the
+bisector's wrong side of the edge). :meth:`PillarArray.beside` gives the entry face of a point
+outside the pillar: 1 beside the side wall (s > 0, z < 0), 0 elsewhere. With a fillet f these
+hold for the shrunk pillar (s and z + f), inside which no penalty penetration reaches. The nearest axis is searched among the pillar centres that can be nearest to
 a point of the cell (one for the wedge, three for the triangle, seven for the periodic rhombus);
 the axisymmetric cell has its pillar on the axis, rho = r_current. The flat surface of the probe
 model is g = z. The pillared surface of the probe model (``surface = "pillars"``) searches the
@@ -50,24 +63,41 @@ class PillarArray:
     centres: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
     fillet: float = 0.0  # mm, radius of the rounded rim (0 = sharp)
 
-    def gap(self, x, y, z):
-        """Signed distance of the current point (x, y, z) (CFs) to the pillar array (mm)."""
+    def gap(self, x, y, z, side=None):
+        """Distance of the current point (x, y, z) (CFs) to the pillar array (mm): signed
+        (``side`` None), or inside the pillar to the entry face ``side`` (module doc)."""
+        return self._gap_rho(self._rho(x, y), z, side)
+
+    def gap_axisymmetric(self, r, z, side=None):
+        """:meth:`gap` for a pillar on the axis; r = current radial coordinate (mm)."""
+        return self._gap_rho(r, z, side)
+
+    def beside(self, x, y, z):
+        """Entry face of a point outside the pillar: 1 beside the side wall, else 0 (CF)."""
+        return self._beside_rho(self._rho(x, y), z)
+
+    def beside_axisymmetric(self, r, z):
+        """:meth:`beside` for a pillar on the axis."""
+        return self._beside_rho(r, z)
+
+    def _rho(self, x, y):
         rho2 = None
         for cx, cy in self.centres:
             d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy)
             rho2 = d2 if rho2 is None else minimum(rho2, d2)
-        return self._gap_rho(_guarded_sqrt(rho2), z)
+        return _guarded_sqrt(rho2)
 
-    def gap_axisymmetric(self, r, z):
-        """Signed distance for a pillar on the axis; r = current radial coordinate (mm)."""
-        return self._gap_rho(r, z)
+    def _beside_rho(self, rho, z):
+        f = self.fillet
+        return ng.IfPos(rho - (self.radius - f), ng.IfPos(-(z + f), 1.0, 0.0), 0.0)
 
-    def _gap_rho(self, rho, z):
+    def _gap_rho(self, rho, z, side=None):
         # a rounded rim of radius f: distance to the sharp pillar shrunk by f, minus f
         f = self.fillet
         s = rho - (self.radius - f)
         zt = z + f
-        over = ng.IfPos(zt, zt, maximum(zt, s))
+        inside = maximum(zt, s) if side is None else ng.IfPos(side - 0.5, s, zt)
+        over = ng.IfPos(zt, zt, inside)
         pillar = ng.IfPos(zt, _guarded_sqrt(s * s + zt * zt), s)
         pillar = ng.IfPos(s, pillar, over) - f
         return minimum(pillar, z + self.height)
@@ -77,11 +107,17 @@ class PillarArray:
 class FlatSurface:
     """The rigid plane z = 0 (probe model)."""
 
-    def gap(self, x, y, z):
+    def gap(self, x, y, z, side=None):
         return z
 
-    def gap_axisymmetric(self, r, z):
+    def gap_axisymmetric(self, r, z, side=None):
         return z
+
+    def beside(self, x, y, z):
+        return 0 * z
+
+    def beside_axisymmetric(self, r, z):
+        return 0 * z
 
 
 def lattice_centres(kind: str, pitch: float) -> tuple[tuple[float, float], ...]:
