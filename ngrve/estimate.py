@@ -14,12 +14,22 @@ cell (czm3, 7 um fillet), against the converged rim-band reference 0.18579 mN
 el/r; 0.09, 0.64 and 51 for the rim band at n = 2, 4 and 8. A single pair of levels is an
 indicator of the size of the error, not a bound; the converged references are in
 studies/data/references.json.
+
+Three levels n_1 < n_2 < n_3 of one ratio q = n_2 / n_1 = n_3 / n_2 (n: elements per length,
+growing with refinement) with pull-offs F_1, F_2, F_3 extrapolate (Richardson) where they
+converge monotonically, d_12 = F_1 - F_2 and d_23 = F_2 - F_3 of one sign with |d_23| < |d_12|:
+the observed order is p = ln(d_12 / d_23) / ln q and, where p is at least the caller's minimum,
+
+    F_inf = F_3 + (F_3 - F_2) / (q^p - 1),
+
+with the last difference |d_23| as its error bar (:func:`richardson`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from dataclasses import dataclass
 
 from .config import Config
@@ -88,3 +98,43 @@ def estimate_error(config: Config, pull_off_force: float, output: str = "",
     F2 = sim.result.pull_off_force
     return MeshErrorEstimate(pull_off_force, F2, abs(pull_off_force - F2), changed,
                              sim.result.completed, sim.output)
+
+
+# levels whose ratios agree to this are of one ratio; ratios below RATIO_MIN are not refinements
+RATIO_TOL = 1e-3
+RATIO_MIN = 1.3
+
+
+@dataclass(frozen=True)
+class Extrapolation:
+    """Richardson extrapolation of a mesh family (module docstring; :func:`richardson`)."""
+
+    finest: float              # F_3, or the finest level where no three levels share a ratio
+    estimate: float            # F_inf; nan where the family does not extrapolate
+    order: float               # observed order p; nan where not monotone
+    error: float               # |d_23|, the last difference; nan without three levels
+    monotone: bool | None      # None: no three levels of one ratio
+    levels: tuple = ()         # the three (n, F) used
+
+    @property
+    def reference(self) -> float:
+        """The estimate where there is one, else the finest level."""
+        return self.estimate if math.isfinite(self.estimate) else self.finest
+
+
+def richardson(levels, min_order: float = 1.0) -> Extrapolation:
+    """Extrapolate the three finest of ``levels`` ((n, F) pairs, any order) that grow by one
+    ratio q >= RATIO_MIN; the estimate needs a monotone family of observed order >= ``min_order``."""
+    levels = sorted(levels)
+    for k in range(len(levels) - 1, 1, -1):
+        (n1, F1), (n2, F2), (n3, F3) = used = tuple(levels[k - 2: k + 1])
+        q = n3 / n2
+        if q < RATIO_MIN or abs(n2 / n1 / q - 1) >= RATIO_TOL:
+            continue
+        d12, d23 = F1 - F2, F2 - F3
+        monotone = d12 * d23 > 0 and abs(d23) < abs(d12)
+        order = math.log(d12 / d23) / math.log(q) if monotone else math.nan
+        estimate = F3 + (F3 - F2) / (q**order - 1) if monotone and order >= min_order else math.nan
+        return Extrapolation(F3, estimate, order, abs(d23), monotone, used)
+    finest = levels[-1][1] if levels else math.nan
+    return Extrapolation(finest, math.nan, math.nan, math.nan, None)

@@ -35,6 +35,7 @@ import math
 import pathlib
 import time
 
+from ngrve import estimate as mesh_estimate
 from ngrve.config import FIDELITY_BAND_WIDTH, FIDELITY_BANDS, load_config
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
@@ -110,25 +111,20 @@ MIN_ORDER = 0.5
 
 
 def richardson(levels: list[tuple[float, float]]) -> tuple[float, float | None, str]:
-    """(reference, observed order or None, how) from (n, F) levels; uses the three finest whose
-    n grow by one ratio q (2, or sqrt 2): F_ref = F_3 + (F_3 - F_2) / (q^p - 1) with
-    q^p = (F_1 - F_2) / (F_2 - F_3), if p >= MIN_ORDER; else the finest run."""
-    levels = sorted(levels)
-    for k in range(len(levels) - 1, 1, -1):
-        (n1, F1), (n2, F2), (n3, F3) = levels[k - 2], levels[k - 1], levels[k]
-        q = n3 / n2
-        if q > 1.3 and abs(n2 / n1 / q - 1) < 1e-3:
-            d12, d23 = F1 - F2, F2 - F3
-            if d12 * d23 > 0 and abs(d23) < abs(d12):
-                p = math.log(d12 / d23) / math.log(q)
-                if p < MIN_ORDER:
-                    return F3, None, (f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} give p = {p:.2f}, "
-                                      f"below {MIN_ORDER}: not yet asymptotic)")
-                return (F3 + (F3 - F2) / (q**p - 1), p,
-                        f"Richardson from {n1:g}/{n2:g}/{n3:g} el/r, p = {p:.2f}")
-            return F3, None, f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} do not converge monotonically)"
-    n, F = levels[-1]
-    return F, None, f"finest ({n:g} el/r)"
+    """(reference, observed order or None, how) from (n, F) levels: the Richardson estimate
+    of :func:`ngrve.estimate.richardson` from the three finest whose n grow by one ratio (2, or
+    sqrt 2), if their order is at least MIN_ORDER; else the finest run."""
+    e = mesh_estimate.richardson(levels, MIN_ORDER)
+    if e.monotone is None:
+        n, _ = max(levels)
+        return e.finest, None, f"finest ({n:g} el/r)"
+    (n1, _), (n2, _), (n3, _) = e.levels
+    if math.isfinite(e.estimate):
+        return e.estimate, e.order, f"Richardson from {n1:g}/{n2:g}/{n3:g} el/r, p = {e.order:.2f}"
+    if e.monotone:
+        return e.finest, None, (f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} give p = {e.order:.2f}, "
+                                f"below {MIN_ORDER}: not yet asymptotic)")
+    return e.finest, None, f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} do not converge monotonically)"
 
 
 def main(argv=None) -> dict:

@@ -28,6 +28,7 @@ import pathlib
 import time
 
 from ngrve.config import load_config
+from ngrve.estimate import richardson
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
@@ -89,16 +90,10 @@ def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0, cell: 
 
 
 def extrapolate(forces: list[float]) -> dict:
-    """Observed order and Richardson estimate from the last three of a ratio-2 family."""
-    if len(forces) < 3:
-        return {"order": math.nan, "estimate": math.nan, "error": math.nan, "monotone": None}
-    d1, d2 = forces[-2] - forces[-3], forces[-1] - forces[-2]
-    monotone = d1 * d2 > 0 and abs(d2) < abs(d1)
-    order = math.log2(d1 / d2) if monotone else math.nan
-    if monotone and order >= 1:
-        return {"order": order, "estimate": forces[-1] + d2 / (2**order - 1), "error": abs(d2),
-                "monotone": True}
-    return {"order": order, "estimate": math.nan, "error": abs(d2), "monotone": monotone}
+    """Observed order and Richardson estimate (:func:`ngrve.estimate.richardson`, order >= 1)
+    from the last three of a ratio-2 family."""
+    e = richardson([(2.0**i, F) for i, F in enumerate(forces)], min_order=1.0)
+    return {"order": e.order, "estimate": e.estimate, "error": e.error, "monotone": e.monotone}
 
 
 def main(argv=None) -> dict:
