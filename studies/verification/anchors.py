@@ -24,8 +24,9 @@ Mesh levels k = 0, 1, 2 with a constant ratio 2 in the element size at the rim (
 in its contact zone). Punch: where l / 2 is finer than r / 10, the rim band of ``n`` = 2 2^k
 elements in l (``mesh.rim_band_elements``, from 3 l inside the rim to 6 l outside, graded to
 r / 10); otherwise 10 2^k elements along the radius. Hertz: 3 2^k elements along the Hertz
-radius. Each family gives an observed order p and, where monotone with p >= 0.5, a
-Richardson estimate (:func:`speed_accuracy.richardson`) whose error bar is the last difference.
+radius. Each family gives an observed order p and, where monotone with p >= 1, a
+Richardson estimate (:func:`ngrve.estimate.richardson`) whose error bar is the last difference
+(else the finest level with that bar).
 The error printed against the anchor is that of the finest level; the anchor's own accuracy
 (0.02% for the boundary elements, the half-space against a 20 a layer: about +0.2% by Shull's
 fit at a / h = 0.05) is the floor.
@@ -37,7 +38,6 @@ Writes studies/out/anchors.md and anchors.json.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import pathlib
@@ -45,6 +45,7 @@ import time
 
 from ngrve import reference
 from ngrve.config import load_config
+from ngrve.estimate import richardson
 from ngrve.simulate import simulate
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
@@ -55,14 +56,6 @@ E_STAR = 4 * MU   # MPa
 W_SMALL = 3e-8    # N/mm: small strain (pull-off displacement about 0.01 a)
 WORKS = (3e-6, 3e-7, 3e-8)  # N/mm: the strain series at a / l = 8
 RATIOS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
-
-
-def _richardson():
-    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "speed_accuracy.py"
-    spec = importlib.util.spec_from_file_location("speed_accuracy", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.richardson
 
 
 def punch_mesh(length: float, level: int) -> tuple[list[str], float, str]:
@@ -142,7 +135,6 @@ def hertz(level: int, folder: pathlib.Path) -> dict:
 def families(rows: list[dict]) -> list[dict]:
     """Per case: the levels' ratios, observed order, Richardson estimate and error bar, and the
     errors of the finest level and of the estimate against the anchor."""
-    richardson = _richardson()
     out = []
     keys = sorted({(r["case"], r["a_over_l"]) for r in rows}, key=lambda k: (k[0], k[1] or 0.0))
     for case, x in keys:
@@ -151,7 +143,11 @@ def families(rows: list[dict]) -> list[dict]:
         if not fam:
             continue
         levels = [(2.0**r["level"], r["ratio"]) for r in fam]
-        estimate, order, how = richardson(levels) if len(levels) >= 3 else (fam[-1]["ratio"], None, "finest")
+        e = richardson(levels, min_order=1.0)
+        extrapolated = math.isfinite(e.estimate)
+        estimate = e.estimate if extrapolated else fam[-1]["ratio"]
+        order = e.order if extrapolated else None
+        how = f"Richardson, p = {e.order:.2f}" if extrapolated else "finest"
         diffs = [b["ratio"] - a["ratio"] for a, b in zip(fam, fam[1:])]
         anchor = fam[-1]["anchor"]
         out.append({"case": case, "a_over_l": x, "meshes": [r["mesh"] for r in fam],
