@@ -198,10 +198,13 @@ class AdhesionProblem:
 
     # --- kinematics of the solution ------------------------------------------------------------
     def gap(self, u=None):
-        """The gap g(X + u) (CF) of trial functions ``u`` or of the solution."""
+        """The signed distance g(X + u) (mm; CF) to the rigid surface of trial functions ``u`` or
+        of the solution: a CF of u alone, to draw or to evaluate anywhere. Inside the rigid body
+        the contact measures the distance to the entry face instead (:meth:`Interface.gap`, a
+        history held at the interface's quadrature points only)."""
         if u is None:
             u, _ = self.field.fields()
-        return self.interface.gap(u)
+        return self.interface.signed_gap(u)
 
     # --- time steps (dynamic, viscous) -----------------------------------------------------------
     @property

@@ -188,8 +188,14 @@ class Interface:
         return self.surface.gap(*x, side=side)
 
     def gap(self, u):
-        """The gap g(X + u) (CF)."""
+        """The gap g(X + u) (CF), inside the rigid body to the entry face: it reads the history,
+        so evaluate it at the history's points only (``self.ds``, :meth:`InterfaceHistory.values`)."""
         return self._gap_at(self.position(u))
+
+    def signed_gap(self, u):
+        """The signed distance of X + u to the rigid surface (CF of u alone, evaluable anywhere)."""
+        x = self.position(u)
+        return self.surface.gap_axisymmetric(*x) if self.axisymmetric else self.surface.gap(*x)
 
     def slip2(self, u):
         """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF), as the

@@ -46,9 +46,10 @@ class PathConstraint:
         w = p.field.volume_weight()
         self._ds = ng.ds(definedon=p.region, intrules=p.rules)
         u_trial, _ = p.field.split()
-        self._value_cf = (w * p.interface.b * p.gap()).Compile()
+        u, _ = p.field.fields()
+        self._value_cf = (w * p.interface.b * p.interface.gap(u)).Compile()
         self._form = ng.BilinearForm(p.field.space)
-        self._form += ng.Variation((w * p.interface.b * p.gap(u_trial)).Compile() * self._ds)
+        self._form += ng.Variation((w * p.interface.b * p.interface.gap(u_trial)).Compile() * self._ds)
         self.grad = p.field.gfu.vec.CreateVector()
         self.U_n = None
         self.d_n = self.c_n = 0.0
