@@ -29,9 +29,9 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``rim_fillet = 0.007``
         mm, >= 0 and below pillar_radius and pillar_height: radius of the rounded pillar rim of
         the rigid surface (0 = sharp, as in the paper). The default, r/10 of the nominal pillar,
-        lets compression reach the paper's preload on fine meshes: with a sharp rim the
-        frictionless substrate creases around the rim corner and Newton fails at 7 um
-        indentation with 10 elements along the radius, 20 um with 6.
+        converges with the mesh; the sharp rim runs on meshes down to about 1 um at the rim,
+        but its pull-off rises with the resolution without converging, and finer meshes
+        invert an element where the substrate wraps the corner (studies/REPORT.md).
     ``probe_radius = 5.0``
         mm, > 0; probe: radius of the compliant sphere.
     ``probe_height = 5.0``
