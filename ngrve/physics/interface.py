@@ -17,12 +17,13 @@ At a point X of the substrate's interface faces (reference area dA, names of
 History per interface quadrature point (:class:`InterfaceHistory`, on an
 ``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
 bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, the gap, position and
-surface normal at the last accepted step (g_n, x_n, n_n), and the entry face (0/1: the face
-of the rigid body nearest the point when it was last outside, ``surfaces.PillarArray.beside``;
-kept while it is inside); it changes only when a step is accepted (:meth:`Interface.commit`).
+surface normal at the last accepted step (g_n, x_n, n_n), and the entry face (0/1: 1 where
+the point was beside the pillar's side wall when it was last outside the rigid body,
+``surfaces.PillarArray.beside``; kept while it is inside); it changes only when a step is
+accepted (:meth:`Interface.commit`).
 
 The entry face matters at a sharp rim only. With the nearest face, the point of the nominal
-axisymmetric cell (czm3, sharp rim, band l / 8, n = 8) pressed 0.19 um through the top
+axisymmetric cell (czm3, sharp rim, rim band l / 8) pressed 0.19 um through the top
 0.06 um from the edge was pushed out sideways, round the edge: the substrate slid round it
 and frictionless contact stopped at d = -0.0068 mm, against -0.0209 mm with the entry face.
 
@@ -181,8 +182,7 @@ class Interface:
         X = (ng.x, ng.y, ng.z)
         return tuple(X[i] + u[i] for i in range(len(u)))
 
-    def _gap_at(self, x):
-        side = self.history.side
+    def _gap_at(self, x, side=None):
         if self.axisymmetric:
             return self.surface.gap_axisymmetric(*x, side=side)
         return self.surface.gap(*x, side=side)
@@ -190,12 +190,11 @@ class Interface:
     def gap(self, u):
         """The gap g(X + u) (CF), inside the rigid body to the entry face: it reads the history,
         so evaluate it at the history's points only (``self.ds``, :meth:`InterfaceHistory.values`)."""
-        return self._gap_at(self.position(u))
+        return self._gap_at(self.position(u), self.history.side)
 
     def signed_gap(self, u):
         """The signed distance of X + u to the rigid surface (CF of u alone, evaluable anywhere)."""
-        x = self.position(u)
-        return self.surface.gap_axisymmetric(*x) if self.axisymmetric else self.surface.gap(*x)
+        return self._gap_at(self.position(u))
 
     def slip2(self, u):
         """|s|^2: squared slip tangential to the surface since bonding (mm^2; CF), as the
@@ -217,12 +216,13 @@ class Interface:
     def _normal(self, u):
         """Central-difference gradient of g at X + u (CFs), unit length."""
         x = self.position(u)
+        side = self.history.side
         h = NORMAL_STEP
         grad = []
         for i in range(len(x)):
             plus = tuple(xj + (h if j == i else 0.0) for j, xj in enumerate(x))
             minus = tuple(xj - (h if j == i else 0.0) for j, xj in enumerate(x))
-            grad.append((self._gap_at(plus) - self._gap_at(minus)) / (2 * h))
+            grad.append((self._gap_at(plus, side) - self._gap_at(minus, side)) / (2 * h))
         norm = ng.sqrt(sum(gi * gi for gi in grad) + 1e-30)
         return [gi / norm for gi in grad]
 
