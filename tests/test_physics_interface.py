@@ -132,3 +132,26 @@ def test_compiled_interface_energy_matches_interpreted(caplog, straight):
     assert ((g > law.peak_opening) & (g < law.separation_opening)).any() and (g > law.separation_opening).any()
     assert np.max(np.abs(K1 - K2)) <= 1e-11 * np.max(np.abs(K2))
     assert np.max(np.abs(R1 - R2)) <= 1e-11 * np.max(np.abs(R2))
+
+
+def test_points_pressed_through_the_top_keep_it_as_their_contact_face(translated):
+    """The points over the pillar top, pressed 0.08 mm through it, measure their penetration
+    to the top they came through (gap -0.08 mm), not to the side wall that is nearer for every
+    one within 0.08 mm of it (all of them: r = 0.07 mm); the signed distance of
+    AdhesionProblem.gap() still takes the nearer face (of the pillar, or of the backing plane
+    z = -h), and can be evaluated anywhere."""
+    config, problem, before = translated
+    a, h = config.geometry.pillar_radius, config.geometry.pillar_height
+    top = before["bonded"] == 1
+    gap = problem.interface.gap_values()[top]
+    np.testing.assert_allclose(gap, -STEP, rtol=0, atol=1e-10)
+    assert np.all(problem.interface.history.side.vec.FV().NumPy()[top] == 0)
+    u, _ = problem.field.fields()
+    signed = problem.interface.history.values(problem.interface.signed_gap(u))[top]
+    nearer = np.minimum(np.maximum(-STEP, before["r"][top] - a), h - STEP)
+    np.testing.assert_allclose(signed, nearer, rtol=0, atol=1e-10)
+    assert np.any(signed > -STEP + 1e-3)
+    mesh = problem.field.mesh
+    for r in (0.01, 0.065, 0.069):
+        expect = min(max(-STEP, r - a), h - STEP)
+        assert problem.gap()(mesh(r, 0.0)) == pytest.approx(expect, abs=1e-10)
