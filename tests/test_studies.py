@@ -170,6 +170,7 @@ def test_parametric_fast():
         assert pathlib.Path(report["files"][key]).stat().st_size > 5000
 
 
+@pytest.mark.xdist_group("smooth")  # validation runs the same histories in studies/out/smooth-fast
 def test_smooth_verification_fast():
     """Sphere on flat (1 mm probe pressed 0.2 mm, axisymmetric), czm1 and czm2 at 1 and 2
     elements in the cohesive-zone length (about 35 s). The paper's criteria: within 5% between
@@ -197,6 +198,7 @@ def test_smooth_verification_fast():
             assert r["pull_off_force"] == pytest.approx(md, rel=0.05), r["preset"]
 
 
+@pytest.mark.xdist_group("smooth")
 def test_validation_fast(tmp_path):
     """The paper's validation arithmetic: with an experiment of 50 half-pillar forces (what its
     errors of about 400%, 60% and 19% imply), the scaled RVE forces give +404%, +60% and -20%,
