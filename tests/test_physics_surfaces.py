@@ -236,9 +236,8 @@ def test_entry_face_outside_is_the_signed_distance(mesh, f):
     surf = PillarArray(R, H, centres=((0.15, -0.1),), fillet=f)
     rho = np.concatenate([rng.uniform(0.0, R, 40), rng.uniform(R * 1.001, 0.4, 80)])
     z = np.concatenate([rng.uniform(1e-4, 0.09, 40), rng.uniform(-0.9 * H, 0.09, 80)])
-    outside = np.ones_like(z, dtype=bool)
     signed, _ = gap_both(mesh, surf, rho, z, centre=(0.15, -0.1))
-    outside &= signed > 0
+    outside = signed > 0
     assert outside.sum() > 80
     for side in (0, 1):
         g3, ga = gap_side(mesh, surf, rho[outside], z[outside], side)

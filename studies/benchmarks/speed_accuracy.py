@@ -115,16 +115,19 @@ def richardson(levels: list[tuple[float, float]]) -> tuple[float, float | None, 
     of :func:`ngrve.estimate.richardson` from the three finest whose n grow by one ratio (2, or
     sqrt 2), if their order is at least MIN_ORDER; else the finest run."""
     e = mesh_estimate.richardson(levels, MIN_ORDER)
+    extrapolated = math.isfinite(e.estimate)
     if e.monotone is None:
-        n, _ = max(levels)
-        return e.finest, None, f"finest ({n:g} el/r)"
-    (n1, _), (n2, _), (n3, _) = e.levels
-    if math.isfinite(e.estimate):
-        return e.estimate, e.order, f"Richardson from {n1:g}/{n2:g}/{n3:g} el/r, p = {e.order:.2f}"
-    if e.monotone:
-        return e.finest, None, (f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} give p = {e.order:.2f}, "
-                                f"below {MIN_ORDER}: not yet asymptotic)")
-    return e.finest, None, f"finest ({n3:g} el/r; {n1:g}/{n2:g}/{n3:g} do not converge monotonically)"
+        how = f"finest ({max(levels)[0]:g} el/r)"
+    else:
+        (n1, _), (n2, _), (n3, _) = e.levels
+        family = f"{n1:g}/{n2:g}/{n3:g}"
+        if extrapolated:
+            how = f"Richardson from {family} el/r, p = {e.order:.2f}"
+        elif e.monotone:
+            how = f"finest ({n3:g} el/r; {family} give p = {e.order:.2f}, below {MIN_ORDER}: not yet asymptotic)"
+        else:
+            how = f"finest ({n3:g} el/r; {family} do not converge monotonically)"
+    return e.reference, e.order if extrapolated else None, how
 
 
 def main(argv=None) -> dict:

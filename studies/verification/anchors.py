@@ -145,7 +145,7 @@ def families(rows: list[dict]) -> list[dict]:
         levels = [(2.0**r["level"], r["ratio"]) for r in fam]
         e = richardson(levels, min_order=1.0)
         extrapolated = math.isfinite(e.estimate)
-        estimate = e.estimate if extrapolated else fam[-1]["ratio"]
+        estimate = e.reference  # the finest level where the family does not extrapolate
         order = e.order if extrapolated else None
         how = f"Richardson, p = {e.order:.2f}" if extrapolated else "finest"
         diffs = [b["ratio"] - a["ratio"] for a, b in zip(fam, fam[1:])]
