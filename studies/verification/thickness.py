@@ -44,6 +44,15 @@ def _run(cell: str, keys: list[str], t: float, path: pathlib.Path) -> dict:
             "wall": time.perf_counter() - t0}
 
 
+def _report(lines: list[str], setup: str) -> None:
+    """Print the table ``lines`` and write it to studies/out/thickness.md after ``setup``."""
+    text = "\n".join(lines)
+    print(text)
+    (OUT / "thickness.md").write_text(
+        f"# Substrate thickness\n\n{setup} The paper does not state its substrate thickness; ngrve "
+        f"uses 0.6 mm.\n\n{text}\n")
+
+
 def converged(thicknesses=(0.3, 0.6, 1.0, 2.0)) -> dict:
     """The axisymmetric cell at the standard and reference presets: pull-off per thickness with
     its mesh error |F_reference - F_standard|, and its change from 0.6 mm."""
@@ -68,13 +77,9 @@ def converged(thicknesses=(0.3, 0.6, 1.0, 2.0)) -> dict:
         lines.append(f"| {r['thickness']:g} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} ± {1e3 * r['error']:.5f} | "
                      f"{100 * r['change']:+.2f}% ± {100 * r['change_error']:.2f}% | {r['preload_displacement']:.5f} | "
                      f"{r['pull_off_displacement']:.5f} | {r['wall']:.1f} |")
-    text = "\n".join(lines)
-    print(text)
-    (OUT / "thickness.md").write_text(
-        "# Substrate thickness\n\nAxisymmetric cell, czm3, configuration 5, at the mesh.fidelity presets "
-        "standard and reference; each pull-off is the reference preset's, ± its change from the standard "
-        "(its mesh error); the change from 0.6 mm carries both bars. The paper does not state its substrate "
-        f"thickness; ngrve uses 0.6 mm.\n\n{text}\n")
+    _report(lines, "Axisymmetric cell, czm3, configuration 5, at the mesh.fidelity presets standard and "
+                   "reference; each pull-off is the reference preset's, ± its change from the standard (its "
+                   "mesh error); the change from 0.6 mm carries both bars.")
     return {"rows": rows}
 
 
@@ -98,11 +103,7 @@ def main(argv=None) -> dict:
         lines.append(f"| {r['thickness']:g} | {r['dofs']} | {1e3 * r['pull_off_force']:.5f} | "
                      f"{100 * r['change']:+.2f}% | {r['preload_displacement']:.5f} | "
                      f"{r['pull_off_displacement']:.5f} | {r['wall']:.1f} |")
-    text = "\n".join(lines)
-    print(text)
-    (OUT / "thickness.md").write_text(
-        f"# Substrate thickness\n\n{cell} cell, {n} el/r, czm3, configuration 5. The paper does not state "
-        f"its substrate thickness; ngrve uses 0.6 mm.\n\n{text}\n")
+    _report(lines, f"{cell} cell, {n} el/r, czm3, configuration 5.")
     return {"rows": rows}
 
 
