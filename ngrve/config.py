@@ -200,15 +200,19 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``compile = "auto"``
         ``"auto"`` | ``"real"`` (compile always) | ``"none"`` (interpreted): energies compiled
         to machine code by NGSolve's ``Compile(realcompile=True)``. "auto" compiles the bulk
-        energy of 3D problems of 2500 DOFs or more and 2D of 1500 or more (about 7 s once per
-        process, once per machine where ``ngscxx`` finds ccache: see README; reused by every
-        later problem of the same field layout and shear modulus, smaller ones included), and
-        the interface energy (cohesive potential, contact, drag) of 3D problems of 2500 DOFs or
-        more (per problem: 2.7 s with ccache warm, 13 s cold); other problems are interpreted
-        (measured thresholds: :mod:`ngrve.physics.compiled`). Falls back to interpreted, with a
-        warning, where no C++ compiler (``ngscxx``) is found.
+        energy of 3D problems of 2500 DOFs or more and 2D of 1500 or more, and the interface
+        energy (cohesive potential, contact, drag) of 3D problems of 2500 DOFs or more, taking
+        the machine code from ngrve's kernel cache (``$NGRVE_KERNEL_CACHE``, else
+        ``~/.cache/ngrve/kernels``; shared by every process on the machine); a kernel not in
+        it yet leaves the run interpreted (a first run costs what "none" costs) and is
+        compiled into the cache after the run's process has exited (about 25 s at nice 19 for
+        the nominal wedge's energies); other problems are interpreted (measured thresholds:
+        :mod:`ngrve.physics.compiled`). "real" waits for the compiler (and fills the cache).
+        Falls back to interpreted, with a warning, where no C++ compiler (``ngscxx``) is found.
     ``threads = 0``
-        Integer >= 0; 0 = all cores.
+        Integer >= 0; 0 = the CPUs this process may use: the smallest of its affinity mask,
+        ``OMP_NUM_THREADS``, ``SLURM_CPUS_PER_TASK`` and the cgroup CPU quota
+        (:func:`ngrve.runtime.cores`); NGSolve's, MKL's and OpenBLAS's threads are held to it.
     ``newton_tol = 1e-8``
         > 0: Newton residual tolerance, relative to the force scale.
     ``max_newton = 30``

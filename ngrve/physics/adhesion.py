@@ -35,8 +35,8 @@ from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
 from ngrve.physics.cohesive import make_law
 from ngrve.config import Config
-from ngrve.physics.compiled import energy_for
-from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, compiled_bulk_energy
+from ngrve.physics.compiled import energies_for
+from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk_request
 from ngrve.meshing import MeshedModel
 from ngrve.physics.surfaces import rigid_surface
 
@@ -166,12 +166,12 @@ class AdhesionProblem:
         u, _ = f.split()
         weight = f.volume_weight()
         form = ng.BilinearForm(f.space, symmetric=True)
-        bulk = compiled_bulk_energy(f, self.material, self.config.solver.compile)
-        form += ng.Variation(bulk * ng.dx)
         ds = self.interface.ds
         phi = self.interface.potential(u)
-        interface = energy_for(weight * (phi + self.drag.energy(u)), self.config.solver.compile,
-                               "interface", f.ndof, self.model.mesh.dim)
+        bulk, interface = energies_for(
+            [bulk_request(f, self.material), (weight * (phi + self.drag.energy(u)), "interface", None)],
+            self.config.solver.compile, f.ndof, self.model.mesh.dim)
+        form += ng.Variation(bulk * ng.dx)
         form += ng.Variation(interface * ds)
         if self.newmark is not None:
             form += ng.Variation(self.newmark.energy(u).Compile() * ng.dx)

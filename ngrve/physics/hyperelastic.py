@@ -34,13 +34,10 @@ from dataclasses import dataclass
 import ngsolve as ng
 from ngsolve import CF, Det, Id, Inv, Trace, grad, log
 
-from ngrve.physics.compiled import check_mode, real_compiled, wanted
+from ngrve.physics.compiled import energies_for
 
 AXES = ("x", "y", "z")
 AXIS_TOL = 1e-12  # mm: points with r below this are on the axis
-# bulk energies compiled to machine code, by field layout and shear modulus (see
-# compiled_bulk_energy)
-_COMPILED: dict[tuple, CF] = {}
 
 
 @dataclass(frozen=True)
@@ -160,15 +157,11 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
     assembles the same matrices on any mesh (checked in the tests). Where compilation is not
     possible (no ``ngscxx`` or compiler) the interpreted energy is used and a warning logged.
     """
-    check_mode(mode)
-    energy = bulk_energy(field, material)
-    key = (field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
-    if mode != "none" and key in _COMPILED:
-        return _COMPILED[key]
-    if not wanted(mode, "bulk", field.ndof, field.mesh.dim):
-        return energy.Compile()
-    compiled = real_compiled(energy, "bulk")
-    if compiled is None:
-        return energy.Compile()
-    _COMPILED[key] = compiled
-    return compiled
+    return energies_for([bulk_request(field, material)], mode, field.ndof, field.mesh.dim)[0]
+
+
+def bulk_request(field: MixedField, material: NeoHookean) -> tuple[CF, str, tuple]:
+    """The bulk energy as a request of :func:`ngrve.physics.compiled.energies_for`: its key is
+    the field's layout and the shear modulus (the compiled code is the same on every mesh)."""
+    key = ("bulk", field.axisymmetric, field.order, len(field.components), field.periodic, material.mu)
+    return bulk_energy(field, material), "bulk", key
