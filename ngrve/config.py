@@ -214,7 +214,12 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``OMP_NUM_THREADS``, ``SLURM_CPUS_PER_TASK`` and the cgroup CPU quota
         (:func:`ngrve.runtime.cores`); NGSolve's, MKL's and OpenBLAS's threads are held to it.
     ``newton_tol = 1e-8``
-        > 0: Newton residual tolerance, relative to the force scale.
+        > 0: Newton residual tolerance, relative to the force scale (the largest residual of
+        a DOF over the larger of the preload and the interface's strength force). 1e-6 and
+        1e-5 give the pull-off of 1e-8 to six digits (axisymmetric nominal cell at the draft
+        and standard presets, one thread) for 28% and 41% fewer Newton iterations, but the
+        frictionless probe's residual force and the symmetry cells' agreement, which the
+        tests hold to 1e-6 and 1e-5, need 1e-8.
     ``max_newton = 30``
         Integer >= 1: Newton iterations with a fresh tangent per step (iterations with a kept
         tangent: at most three times as many).

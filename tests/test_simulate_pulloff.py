@@ -139,9 +139,12 @@ def test_symmetry_cells_alike_agree(image_cell_forces):
 
 
 def test_smoothing_does_not_move_pull_off():
-    """Nominal configuration, axisymmetric cell: rounding the kinks over 5% of delta0 (the
-    default) against 1% moves the pull-off force by less than 0.5%."""
-    forces = [_run("geometry.cell=axisym", "mesh.elements_per_radius=20",
+    """Nominal configuration, axisymmetric cell at the standard preset (the rim band): rounding
+    the kinks over 5% of delta0 (the default) against 1% moves the pull-off force by less than
+    0.5% (measured 0.11%, one and two threads alike). Not the uniform 20 el/r mesh it was
+    measured on before: there the 1% run has two detachment branches 0.5% apart (0.18687 and
+    about 0.1878 mN) that round-off picks (thread count, compiled or interpreted energy)."""
+    forces = [_run("geometry.cell=axisym", "mesh.fidelity=standard",
                    f"cohesive.smoothing={s}").result.pull_off_force for s in (0.05, 0.01)]
     assert forces[0] == pytest.approx(forces[1], rel=0.005)
 
@@ -172,14 +175,17 @@ def test_axisym_pull_off_does_not_depend_on_the_grip_step():
 
 
 def test_nominal_axisym_counts():
-    """Counts, not times (issue 17), on one thread: the nominal axisymmetric cell at 10 el/r
-    takes at most 100 factorisations (measured 98, 86 accepted steps), and jumping its
+    """Counts, not times (issues 17, 29), on one thread: the nominal axisymmetric cell at 10
+    el/r takes at most 100 factorisations, 500 Newton iterations and 2 rejected steps
+    (measured 97, 476 and 1 over 87 accepted steps, interpreted; before the arc-length secant
+    predictor and the grip-step aim of path-following 98, 623 and 18), and jumping its
     snap-back (the default) costs at most 60% of the Newton iterations of tracing it to
-    separation (measured 623 against 1116) for the same pull-off, bitwise."""
+    separation for the same pull-off, bitwise."""
     jumped, traced = (_run("geometry.cell=axisym", "solver.threads=1", f"solver.snap_back={mode}").result
                       for mode in ("jump", "follow"))
     assert jumped.completed and traced.completed
     assert jumped.factorizations <= 100
+    assert jumped.newton_iterations <= 500 and jumped.rejected_steps <= 2
     assert jumped.newton_iterations <= 0.6 * traced.newton_iterations
     assert jumped.pull_off_force == traced.pull_off_force
 

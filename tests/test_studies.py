@@ -305,10 +305,12 @@ def test_thickness_converged():
 
 
 def test_rim_band_fast():
-    """Axisymmetric nominal cell with the rim band at n = 1 and 2 (7 um fillet, about 35 s): both
+    """Axisymmetric nominal cell with the rim band at n = 2 and 4 (7 um fillet, about 20 s): both
     separate, the finer band has the finer rim element, and its pull-off is nearer the finest
     band run stored in studies/data/references.json (n = 8 there) and within 1% of it
-    (measured: 1.3% and 0.5% above)."""
+    (measured: 0.48% and 0.25% above, one thread). Not n = 1 and 2: the family is not
+    asymptotic there (references: -0.04% between them), and a change of the path within its
+    step error (the arc-length secant predictor: n = 2 moved +0.05%) reorders them."""
     study = _load("rim_band")
     ref = study.reference("axisym_nominal_rim_band")["pull_off_force"]
     rows = study.main(["--fast"])["rows"]

@@ -20,8 +20,16 @@ the bordered Newton system of :mod:`ngrve.solve.newton`:
   unloading branch (damage frozen) past a peak; a riks step that closes the interface (the
   opening integral falls) is refused as "unloading" and the step cut.
 
-A constraint's own state (riks: its direction t) is part of the checkpoint of a run
-(:meth:`PathConstraint.checkpoint`), so a resumed run follows the path as the uninterrupted one.
+Secant predictor: a step of size tau after an accepted step of size tau_n from (U_{n-1},
+d_{n-1}) to (U_n, d_n) starts Newton from the extrapolation
+    U = U_n + (tau / tau_n) (U_n - U_{n-1}),   d = d_n + (tau / tau_n) (d_n - d_{n-1})
+(:meth:`PathConstraint.predict`) instead of from U_n: the secant predictor of arc-length
+methods (Crisfield 1991, ch. 9), which starts the corrector on the path rather than a whole step
+behind it. The first step of a path, and a step after a jump, start from U_n.
+
+A constraint's own state (riks: its direction t; both: the previous step of the predictor) is
+part of the checkpoint of a run (:meth:`PathConstraint.checkpoint`), so a resumed run follows
+the path as the uninterrupted one.
 """
 
 from __future__ import annotations
@@ -53,6 +61,10 @@ class PathConstraint:
         self.grad = p.field.gfu.vec.CreateVector()
         self.U_n = None
         self.d_n = self.c_n = 0.0
+        # the secant predictor: the start of the step before (U_{n-1}, d_{n-1}), the size of
+        # the step from there to U_n, and the size of the step being tried
+        self.U_prev: np.ndarray | None = None
+        self.d_prev = self.tau_prev = self._tau_try = 0.0
 
     def opening_integral(self) -> float:
         """c(U) = int_Gamma b g dA at the current solution (mm^3)."""
@@ -72,24 +84,56 @@ class PathConstraint:
         return change, dU
 
     def begin(self) -> None:
-        """Store the start of a step (U_n, d_n, c_n)."""
+        """Store the start of a step (U_n, d_n, c_n); after an accepted step (U moved since the
+        last start: a rejected step restores U_n) the old start becomes the predictor's
+        U_{n-1}."""
         p = self.problem
         U = p.field.gfu.vec
+        self.U_prev, self.d_prev, self.tau_prev = self._previous()
+        self._tau_try = 0.0
         if self.U_n is None:
             self.U_n = U.CreateVector()
         self.U_n.data = U
         self.d_n = p.grip_displacement
         self.c_n = self.opening_integral()
 
+    def _previous(self) -> tuple[np.ndarray | None, float, float]:
+        """The predictor's previous step as the next :meth:`begin` takes it: the last start
+        and the size tried from it where a step was accepted since, else as it was."""
+        if (self.U_n is not None and self._tau_try > 0
+                and not np.array_equal(self.problem.field.gfu.vec.FV().NumPy(), self.U_n.FV().NumPy())):
+            return self.U_n.FV().NumPy().copy(), self.d_n, self._tau_try
+        return self.U_prev, self.d_prev, self.tau_prev
+
+    def predict(self, tau: float) -> float:
+        """Move the state to the secant predictor of a step of size ``tau`` from the start
+        stored by :meth:`begin` (where there is a previous step); returns the predicted grip
+        displacement."""
+        self._tau_try = tau
+        if self.U_prev is None or self.tau_prev <= 0:
+            return self.d_n
+        s = tau / self.tau_prev
+        U_n = self.U_n.FV().NumPy()
+        self.problem.field.gfu.vec.FV().NumPy()[:] = U_n + s * (U_n - self.U_prev)
+        return self.d_n + s * (self.d_n - self.d_prev)
+
     def accept(self) -> str:
         """"" if a converged state lies on the path being traced, else why not."""
         return ""
 
     def checkpoint(self) -> dict[str, np.ndarray]:
-        return {}
+        """The predictor's previous step as the next step will take it (a resumed run has no
+        last start to compare with)."""
+        U_prev, d_prev, tau_prev = self._previous()
+        if U_prev is None:
+            return {}
+        return {"path_previous": U_prev.copy(), "path_previous_step": np.array([d_prev, tau_prev])}
 
     def load_checkpoint(self, data) -> None:
-        pass
+        if "path_previous" in data:
+            self.U_prev = np.asarray(data["path_previous"]).copy()
+            self.d_prev, self.tau_prev = (float(v) for v in data["path_previous_step"])
+            self._tau_try = 0.0  # already the previous step of the next one
 
 
 class OpeningConstraint(PathConstraint):
@@ -164,7 +208,7 @@ class RiksConstraint(PathConstraint):
         return "unloading" if self.opening_integral() < self.c_n else ""
 
     def checkpoint(self) -> dict[str, np.ndarray]:
-        out = {}
+        out = super().checkpoint()
         if self.direction is not None:
             out["riks_direction"] = self.direction.copy()
         if self.U_n is not None:
@@ -172,6 +216,7 @@ class RiksConstraint(PathConstraint):
         return out
 
     def load_checkpoint(self, data) -> None:
+        super().load_checkpoint(data)
         if "riks_direction" in data:
             self.direction = np.asarray(data["riks_direction"]).copy()
         if "riks_start" in data:

@@ -212,6 +212,7 @@ def iterate(system: System, options: NewtonOptions,
     if o.reuse <= 0:
         linear.kept = None
     m = system.merit()
+    log.debug("newton start merit %.3e%s", m, " (kept tangent)" if linear.kept is not None else "")
     merits = [m]
     fresh_count = it = 0
     while True:

@@ -41,7 +41,10 @@ STEP_SLACK times that bound is repeated, cut in proportion, and the next step ai
 STEP_TARGET of it (grown x GROWTH, up to ``loading.max_step``, after an easy step). The slack
 keeps converged steps that overshoot the aim a little (the change is not linear in the step
 size): with a hard bound at 1 (and aim 0.9) repeating those steps was a fifth of the nominal
-run's factorisations.
+run's factorisations. A path-following step is also repeated where its grip step exceeds
+``loading.max_step``, and the next arc step aims at STEP_TARGET of that bound too: grown x
+GROWTH regardless, 18 of the nominal wedge's 19 rejected steps were arc steps over it by
+1.04-1.5x, every other step.
 
 Every step is accepted on one path (:meth:`Protocol._accept`: commit the interface history,
 record the step, update the peak), after which the phase decides what comes next. The external
@@ -345,7 +348,7 @@ class Protocol:
             result = self._land_free(d_try, result)
         self._count(result)
         if not result.converged:
-            self._reject(saved)
+            self._reject(saved, result.reason)
             if jumping:
                 st.jump_attempts.pop(0)
                 if not st.jump_attempts:
@@ -361,12 +364,12 @@ class Protocol:
         f_try = p.force_per_unit()
         change = figures.separation_change
         if change > STEP_SLACK and abs(st.step) > self.min_step and not jumping:
-            self._reject(saved)
+            self._reject(saved, "opening change over the bound")
             st.step *= max(MIN_CUT, STEP_TARGET / change)
             return
         if (st.phase == "compress" and cfg.indentation == 0 and f_try < -cfg.preload * (1 + PRELOAD_TOL)
                 and abs(st.step) > self.min_step):
-            self._reject(saved)
+            self._reject(saved, "preload overshot")
             frac = (-cfg.preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
             st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
             return
@@ -438,7 +441,7 @@ class Protocol:
         result = self._checked(self.solver.solve_along(self.constraint, st.tau))
         self._count(result)
         if not result.converged:
-            self._reject(saved)
+            self._reject(saved, result.reason)
             st.arc_failures += 1
             st.tau *= CUT if st.arc_failures == 1 else SECOND_CUT  # a second failure: cut harder
             if st.tau < st.tau_min:
@@ -453,7 +456,8 @@ class Protocol:
         d_try = p.grip_displacement
         change = figures.separation_change
         if change > STEP_SLACK or abs(d_try - st.d) > self.max_step:
-            self._reject(saved)
+            self._reject(saved, f"opening change {change:.3g}, grip step {abs(d_try - st.d) / self.max_step:.3g} "
+                                "of their bounds")
             st.tau *= max(MIN_CUT, STEP_TARGET / max(change, abs(d_try - st.d) / self.max_step))
             return
         st.arc_failures = 0
@@ -467,8 +471,8 @@ class Protocol:
             log.info("snap-back at d = %.6g mm, force %.3g of the peak: jumping", st.d,
                      st.force / st.peak_f)
             self._jump_off_path()
-        else:
-            st.tau *= self._growth(result, change)
+        else:  # the grip step is bounded too (by max_step): aim below both bounds
+            st.tau *= self._growth(result, max(change, abs(st.step) / self.max_step))
         self._accepted(rec)
 
     # --- what the phases share ---------------------------------------------------------------
@@ -484,9 +488,10 @@ class Protocol:
         self.st.newton_iterations += result.iterations
         self.st.factorizations += result.factorizations
 
-    def _reject(self, saved) -> None:
+    def _reject(self, saved, why: str) -> None:
         self.problem.restore(saved)
         self.st.rejected += 1
+        log.debug("step rejected at d = %.6g mm (%s): %s", self.st.d, self.st.phase, why)
 
     def _jump_off_path(self) -> None:
         """Leave path-following (back to displacement control, the constraint dropped) and jump

@@ -53,12 +53,14 @@ class Solver:
 
     def solve_along(self, constraint, tau: float) -> NewtonResult:
         """One path-following step of size ``tau`` (:mod:`ngrve.solve.arclength`) from the
-        current (converged) state, the grip displacement an unknown; on success the grip is at
-        the new d, on failure the start of the step is restored."""
+        current (converged) state, the grip displacement an unknown, Newton started from the
+        constraint's secant predictor; on success the grip is at the new d, on failure the
+        start of the step is restored."""
         p = self.problem
         constraint.begin()
+        d = constraint.predict(tau)
         system = Bordered(p.form, p.field.gfu.vec, p.free, self.weights, self.linear,
-                          p.grip_indicator.vec, constraint, tau, p.grip_displacement, self.options.tol)
+                          p.grip_indicator.vec, constraint, tau, d, self.options.tol)
         result = solve_bordered(system, self.options)
         p.grip_displacement = system.d if result.converged else constraint.d_n
         return result

@@ -13,7 +13,7 @@ monotone with p >= 1, a Richardson estimate F_h - d / (2^p - 1) with the last di
 its error bar. ``--core C`` (``mesh.rim_band_core``) keeps the fillet's size only within C
 fillet radii of the rim and l / n in the rest of the band, so that small fillets are affordable
 (the fillet table in studies/data/references.json, ``axisym_nominal_fillets``, was measured
-with ``--core 3`` at n = 4 and 8). ``--fast`` (CI): the default 7 um fillet at n = 1 and 2,
+with ``--core 3`` at n = 4 and 8). ``--fast`` (CI): the default 7 um fillet at n = 2 and 4,
 checked against the finest band run stored in studies/data/references.json.
 
 Writes studies/out/rim_band.md and rim_band.json.
@@ -98,7 +98,7 @@ def extrapolate(forces: list[float]) -> dict:
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fast", action="store_true", help="7 um fillet, n = 1 and 2 (CI)")
+    parser.add_argument("--fast", action="store_true", help="7 um fillet, n = 2 and 4 (CI)")
     parser.add_argument("--fillets", default="0.007,0.0035,0", help="rim fillet radii, mm")
     parser.add_argument("--levels", default="1,2,4,8", help="rim band elements n, ratio 2")
     parser.add_argument("--cell", default="axisym", help="geometry.cell: axisym, wedge, triangle, periodic")
@@ -106,7 +106,7 @@ def main(argv=None) -> dict:
                         help="mesh.rim_band_core: fillet-sized elements only within core x fillet of the rim")
     args = parser.parse_args(argv)
     fillets = [0.007] if args.fast else [float(x) for x in args.fillets.split(",")]
-    levels = [1.0, 2.0] if args.fast else [float(x) for x in args.levels.split(",")]
+    levels = [2.0, 4.0] if args.fast else [float(x) for x in args.levels.split(",")]
     name = "rim_band" + ("" if args.cell == "axisym" else f"-{args.cell}") + ("-fast" if args.fast else "")
     folder = OUT / name
     folder.mkdir(parents=True, exist_ok=True)
