@@ -3,7 +3,7 @@
 Units throughout: mm, N, MPa (= N/mm^2), s; energies in N mm; adhesion energy in N/mm.
 """
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = ["open_history", "load_config"]
 

@@ -25,3 +25,22 @@ def test_config_and_lattice_load_neither_netgen_nor_ngsolve():
 
 def test_formula_homes_load_neither_netgen_nor_ngsolve():
     assert _loaded_heavy(HOMES) == []
+
+
+def test_version_has_one_home_and_no_cycle():
+    """The version lives in ngrve._version (a leaf): the history writer takes it from there,
+    not from the package that lazily imports the writer (the former ngrve <-> ngrve.io cycle),
+    and the installed metadata agrees."""
+    import ast
+    import importlib.metadata
+    import pathlib
+
+    import ngrve
+    from ngrve._version import __version__
+
+    root = pathlib.Path(ngrve.__file__).parent
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and any(a.name == "__version__" for a in node.names):
+                assert node.module in ("_version", "ngrve._version"), (path, node.module)
+    assert ngrve.__version__ == __version__ == importlib.metadata.version("ngrve")

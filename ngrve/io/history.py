@@ -58,7 +58,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ngrve import __version__
+from ngrve._version import __version__
 from ngrve.errors import ConfigError, NgrveError
 
 SCHEMA = "ngrve-history/0.2"

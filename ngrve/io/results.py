@@ -18,6 +18,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ngrve._version import __version__
 from ngrve.config import Config
 from ngrve.errors import NgrveError
 from .history import PART, SCHEMA
@@ -259,7 +260,7 @@ def open_history(path: str | os.PathLike) -> History:
         schema = _decode(f.attrs.get("schema", ""))
         if schema != SCHEMA:
             found = f"schema {schema!r}" if schema else "no ngrve schema attribute"
-            raise HistoryFileError(f"{path}: {found}; this ngrve {_version()} reads {SCHEMA!r}")
+            raise HistoryFileError(f"{path}: {found}; this ngrve {__version__} reads {SCHEMA!r}")
         attrs = {k: _decode(v) for k, v in f.attrs.items()}
         config = Config.from_toml(attrs["config_toml"])
         history = {k: v[()] for k, v in f["history"].items()}
@@ -278,8 +279,3 @@ def open_history(path: str | os.PathLike) -> History:
     return History(path, schema, bool(attrs.get("complete", 0)), attrs, config, history, summary,
                    snapshots, profile)
 
-
-def _version() -> str:
-    from ngrve import __version__
-
-    return __version__
