@@ -46,6 +46,22 @@ def test_benchmark_run_fast():
     assert 0 < fresh["setup"] < fresh["run"] < fresh["process"]
 
 
+def test_newton_histogram_fast():
+    """The iteration histogram of the axisymmetric nominal run adds up: the phases' accepted
+    steps and iterations plus the rejected tries' are the run's totals, each phase's
+    histogram counts its steps and iterations, and path-following is not rejected step after
+    step (measured: 1 rejected try of 88, for its opening change)."""
+    (r,) = _load("newton_histogram").main(["--fast"])["reports"]
+    phases = r["phases"]
+    assert {"compress", "retract", "follow"} <= set(phases)
+    assert sum(p["steps"] for p in phases.values()) == r["accepted_steps"]
+    assert sum(p["iterations"] for p in phases.values()) + r["rejected_iterations"] == r["newton_iterations"]
+    for p in phases.values():
+        assert sum(p["histogram"]) == p["steps"]
+        assert sum(i * n for i, n in enumerate(p["histogram"])) == p["iterations"]
+    assert r["rejected_steps"] <= 2 and sum(r["rejected_because"].values()) == r["rejected_steps"]
+
+
 def test_benchmark_history_fast():
     """Writer cost is measured; SIGKILLed runs leave consistent files; a resume matches."""
     report = _load("benchmark_history").main(["--fast", "--kills", "2"])
