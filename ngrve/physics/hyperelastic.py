@@ -146,7 +146,7 @@ def compiled_bulk_energy(field: MixedField, material: NeoHookean, mode: str = "a
 
     ``mode``: ``"real"`` compiles it to machine code (``Compile(realcompile=True)``: assembly of
     the tangent about 2-3x faster than interpreted, for about 7 s of C++ compilation, under 1 s
-    where NGSolve's ``ngscxx`` finds ccache with this code in its cache);
+    where the kernel cache holds this code: :mod:`ngrve.physics.kernel_cache`);
     ``"auto"`` takes a compiled energy of this layout if the process has one, and compiles one
     for fields of at least ``compiled.AUTO_DOFS["bulk"]`` DOFs (3D 2500: the nominal wedge cell at 10
     el/r has 3237; 2D 1500: the axisymmetric cell at 40 el/r has 1978, with the rim band at
