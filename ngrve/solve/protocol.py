@@ -33,20 +33,11 @@ Phases (:attr:`ProtocolState.stage`), each one kind of step:
   branch;
 - ``done``: separated, or stopped with a reason.
 
-Step control: a step is cut (x CUT) when Newton fails; its size is ruled by the change of
-effective separation of the bonded points in the cohesive range, measured against half the
-peak opening (below the peak) or an eighth of the softening length (past it), so that the peak
-and the softening branch are resolved: a converged step that changed some point by more than
-STEP_SLACK times that bound is repeated, cut in proportion, and the next step aims at
-STEP_TARGET of it (grown x GROWTH, up to ``loading.max_step``, after an easy step). The slack
-keeps converged steps that overshoot the aim a little (the change is not linear in the step
-size): with a hard bound at 1 (and aim 0.9) repeating those steps was a fifth of the nominal
-run's factorisations. A path-following step is also repeated where its grip step exceeds
-``loading.max_step``, and the next arc step aims at STEP_TARGET of that bound too: grown x
-GROWTH regardless, 18 of the nominal wedge's 19 rejected steps were arc steps over it by
-1.04-1.5x, every other step.
+The steps of each phase, and the step control (cuts, the opening-change bound, growth), are in
+:mod:`ngrve.solve.phases` (constants named there); time by phase and kind of work in
+:mod:`ngrve.solve.profile`.
 
-Every step is accepted on one path (:meth:`Protocol._accept`: commit the interface history,
+Every step is accepted on one path (:meth:`Protocol.accept`: commit the interface history,
 record the step, update the peak), after which the phase decides what comes next. The external
 work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated by the
 trapezoidal rule over accepted steps; with the bulk elastic energy, the interface potential and
@@ -60,7 +51,6 @@ any accepted step and resumed from it (:mod:`ngrve.simulate`) continues as the u
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import logging
 import math
@@ -68,36 +58,24 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
+from . import phases
 from .arclength import path_constraint
-from .relaxation import relax
+from .phases import FIRST_STEP, PAST_PEAK, STEP_TARGET  # noqa: F401 (PAST_PEAK: the studies' import)
+from .profile import Profile
 from .solver import Solver
 
 log = logging.getLogger(__name__)
 
-PRELOAD_TOL = 0.02     # relative: the preload is reached within 2%
 SEPARATION_TOL = 1e-3  # x max(pull-off, preload): the force is back to zero
-STEP_TARGET = 0.8      # of the opening-change bound, aimed at by the next step
-STEP_SLACK = 1.25      # x the bound: a converged step changing more is repeated smaller (of the
-# nominal run's 51 rejected steps, 23 were over the bound and 16 of those by at most 1.25x)
-ARC_COLLAPSE = 1e-2    # of the first arc step: path-following has collapsed below it
-FIRST_STEP = 0.25      # x max_step: the first compression step, and the first arc step's grip step
 JUMP_STEP = 0.25       # x max_step: the grip step of a jump
-CUT = 0.5              # step factor after a failed solve
-SECOND_CUT = 0.25      # arc step factor after a second failure in a row
-MIN_CUT = 0.2          # smallest factor of a step repeated for its opening change
 GROWTH = 1.5           # step factor after an easy step
 EASY_ITERATIONS = 4    # Newton iterations of an easy step (without tangent reuse)
 EASY_TANGENTS = 2      # fresh tangents of an easy step (with tangent reuse)
-PRELOAD_CUT = (0.1, 0.95)  # bounds of the factor of a step that overshot the preload
-PAST_PEAK = 0.95       # x the peak force: a snap-back below it is jumped (solver.snap_back = "jump")
 MIN_STEP = 1e-3        # x max_step: displacement steps have collapsed below it
 MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until inertia or
 # viscosity carries the body through an unstable detachment
 UNSEPARATED = (2.0, 50.0)  # not separated by d = 2 |d_min| + 50 x the separation opening
 MAX_STEPS = 4000
-PROFILE_COUNTS = ("tries", "accepted")
-PROFILE_KINDS = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other",
-                 "total") + PROFILE_COUNTS
 
 
 @dataclass(frozen=True)
@@ -225,7 +203,10 @@ class Protocol:
     """The compress-retract loop on ``problem`` (an :class:`~ngrve.physics.adhesion.
     AdhesionProblem`); ``callback`` receives every accepted step, ``on_accept(record, state)``
     too, with the state from which the loop continues (for checkpoints). To resume, pass the
-    ``state`` and ``history`` of a checkpoint and :meth:`load_checkpoint` its arrays."""
+    ``state`` and ``history`` of a checkpoint and :meth:`load_checkpoint` its arrays. The
+    steps of the phases are :mod:`ngrve.solve.phases`; they share this loop's bookkeeping
+    (:meth:`accept`, :meth:`reject`, :meth:`count`, :meth:`checked`, :meth:`growth`, the jumps
+    and the end of the run)."""
 
     def __init__(self, problem, callback: Callable[[StepRecord], None] | None = None,
                  min_step: float | None = None, state: ProtocolState | None = None,
@@ -244,7 +225,7 @@ class Protocol:
         self.st.steps = len(self.history)
         self.constraint = None  # the path constraint, made on entering "follow"
         self._t0 = 0.0  # wall clock at the start of run()
-        self._interface = 0.0  # s spent on interface history and figures (see _clock)
+        self.timing = Profile(self.st.profile, self.solver.linear.timings)
 
     # --- checkpoints -------------------------------------------------------------------------
     def checkpoint(self) -> dict:
@@ -268,17 +249,19 @@ class Protocol:
     def run(self) -> RunResult:
         st = self.st
         self._t0 = time.perf_counter()
-        phases = {"compress": self._displace, "retract": self._displace, "jump": self._displace,
-                  "follow": self._follow}
+        steps = {"compress": phases.displacement, "retract": phases.displacement,
+                 "jump": phases.displacement, "follow": phases.follow}
         while st.stage != "done":
             if len(self.history) >= MAX_STEPS:
                 st.reason = f"step limit {MAX_STEPS} reached"
                 break
-            stage, steps = st.stage, len(self.history)
-            before, t0, i0 = dict(self.solver.linear.timings), time.perf_counter(), self._interface
-            phases[stage]()
-            self._charge(stage, before, time.perf_counter() - t0, self._interface - i0,
-                         len(self.history) - steps)
+            stage, before = st.stage, len(self.history)
+
+            def one_try() -> int:
+                steps[stage](self)
+                return len(self.history) - before
+
+            self.timing.run_try(stage, one_try)
         st.elapsed += time.perf_counter() - self._t0
         return RunResult(
             completed=st.reason == "separated", reason=st.reason,
@@ -287,196 +270,10 @@ class Protocol:
             separation_displacement=st.separation, steps=len(self.history),
             rejected_steps=st.rejected, newton_iterations=st.newton_iterations,
             factorizations=st.factorizations, wall_time=st.elapsed, history=self.history,
-            profile=self.profile())
-
-    # --- where the time goes -----------------------------------------------------------------
-    def _charge(self, stage: str, before: dict, seconds: float, interface: float, accepted: int) -> None:
-        """Add one try of ``stage`` to the profile: the direct solver's time by kind, the
-        interface history and figures, the rest ("other": the callbacks, so the history file's
-        rows; force residuals, the admissibility integral, the constraint's start, predictor
-        vector work, Python), and the counts."""
-        row = self.st.profile.setdefault(stage, {k: 0 if k in PROFILE_COUNTS else 0.0
-                                                 for k in PROFILE_KINDS})
-        timings = self.solver.linear.timings
-        spent = {k: timings[k] - before.get(k, 0.0) for k in timings}
-        for kind, value in spent.items():
-            row[kind] += value
-        row["interface"] += interface
-        row["other"] += seconds - sum(spent.values()) - interface
-        row["total"] += seconds
-        row["tries"] += 1
-        row["accepted"] += accepted
-
-    def profile(self) -> dict:
-        """Wall time (s) by phase (compress, retract, follow, jump) and kind: ``assemble``
-        (tangents), ``factor``, ``solve`` (back-substitutions), ``residual`` (residual
-        evaluations of Newton and its line search), ``constraint`` (the path constraint's value
-        and gradient in each merit of a bordered solve), ``interface`` (committing the interface
-        history, its figures, the energies of each record), ``other`` (the rest: predictor
-        and constraint vector work, Python), ``total``; with ``tries`` (steps attempted) and
-        ``accepted``. Kept in the checkpointed state, so a resumed run's profile covers the
-        whole run (the tries before the last snapshot as they were)."""
-        return {stage: dict(row) for stage, row in self.st.profile.items()}
-
-    @contextlib.contextmanager
-    def _clock(self):
-        """Time spent inside counts as interface work."""
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self._interface += time.perf_counter() - t0
-
-    # --- phases ------------------------------------------------------------------------------
-    def _displace(self) -> None:
-        """One step of compress, retract or jump: the grip moves by ``step`` (a jump: by
-        JUMP_STEP x max_step with its next predictor)."""
-        st, p, cfg = self.st, self.problem, self.loading
-        saved = p.save()
-        d_try = st.d + st.step
-        if st.phase == "compress" and cfg.indentation > 0:
-            d_try = max(d_try, -cfg.indentation)
-        if p.timed:
-            p.begin_time_step(abs(d_try - st.d) / cfg.speed)
-        jumping = bool(st.jump_attempts)
-        predictor = st.jump_attempts[0] if jumping else "tangent"
-        self.solver.set_grip(d_try, predictor=predictor)
-        # a relaxation jump refuses inverted states itself
-        result = (relax(p, self.solver) if jumping and predictor != "free"
-                  else self._checked(self.solver.solve()))
-        if jumping and predictor != "free" and result.converged and p.interface.traction_free():
-            result = self._land_free(d_try, result)
-        self._count(result)
-        if not result.converged:
-            self._reject(saved, result.reason)
-            if jumping:
-                st.jump_attempts.pop(0)
-                if not st.jump_attempts:
-                    st.reason = (f"unstable detachment at d = {st.d:.6g} mm: displacement control "
-                                 f"cannot follow it and the relaxation jumps failed ({result.reason})")
-                return
-            st.step *= CUT
-            if abs(st.step) < self.min_step:
-                self._collapsed(result)
-            return
-        with self._clock():
-            figures = p.state()
-        f_try = p.force_per_unit()
-        change = figures.separation_change
-        if change > STEP_SLACK and abs(st.step) > self.min_step and not jumping:
-            self._reject(saved, "opening change over the bound")
-            st.step *= max(MIN_CUT, STEP_TARGET / change)
-            return
-        if (st.phase == "compress" and cfg.indentation == 0 and f_try < -cfg.preload * (1 + PRELOAD_TOL)
-                and abs(st.step) > self.min_step):
-            self._reject(saved, "preload overshot")
-            frac = (-cfg.preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
-            st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
-            return
-        if p.timed:
-            st.viscous_energy += p.end_time_step() * self.per_unit
-        previous_force = st.force
-        # a step accepted at the smallest size although it broke the opening-change bound is a
-        # jump too: the path is discontinuous there
-        rec, figures = self._accept(result, d_try, f_try, jumping or change > STEP_SLACK)
-        st.jump_attempts = []
-        self._next_after_displacement(rec, figures, previous_force)
-        if not st.reason and rec.phase == st.phase:
-            grown = st.step * self._growth(result, change)
-            st.step = grown if abs(grown) <= self.max_step else math.copysign(self.max_step, grown)
-        self._accepted(rec)
-
-    def _land_free(self, d: float, relaxed):
-        """A relaxation that ended with nothing inside the cohesive range (every bond broken)
-        has reached the stress-free substrate up to its tolerance: land on it exactly (the
-        Newton check of that state), keeping the relaxed state if that check fails."""
-        p = self.problem
-        saved = p.save()
-        self.solver.set_grip(d, predictor="free")
-        exact = self._checked(self.solver.solve())
-        if not exact.converged:
-            p.restore(saved)
-            return relaxed
-        return dataclasses.replace(exact, iterations=relaxed.iterations + exact.iterations,
-                                   factorizations=relaxed.factorizations + exact.factorizations)
-
-    def _next_after_displacement(self, rec, figures, previous_force: float) -> None:
-        """The phase after an accepted displacement step: follow once the retract branch
-        softens, retract once compression reached the preload (or the indentation), done once
-        separated."""
-        st, cfg = self.st, self.loading
-        # softening: damage grows (also under a compressive force: a JKR-like contact peels at
-        # its edge before the force turns tensile), or a tensile force falls
-        if (self.settings.method == "arclength" and st.phase == "retract"
-                and (figures.damaged_area > st.damaged_area or 0 < st.force < previous_force)):
-            log.info("softening at d = %.6g mm: path-following from here", st.d)
-            st.mode = "arclength"
-        st.damaged_area = figures.damaged_area
-        if st.phase == "compress":
-            if st.force < st.f_min:
-                st.d_min, st.f_min = st.d, st.force
-            reached = (st.d <= -cfg.indentation + 1e-12 if cfg.indentation > 0
-                       else st.force <= -cfg.preload * (1 - PRELOAD_TOL))
-            if reached:
-                st.phase = "retract"
-                st.step = abs(st.step)
-        else:
-            # (a jump lands past the peak even where a snap-back took d behind it)
-            self._end_if_separated(figures, past_peak=st.d > st.peak_d or rec.jump)
-
-    def _follow(self) -> None:
-        """One path-following step of size tau."""
-        st, p = self.st, self.problem
-        saved = p.save()
-        if self.constraint is None:
-            self.constraint = path_constraint(p, self.settings.arc_constraint)
-        if st.tau <= 0 or (self.constraint.kind == "riks" and self.constraint.direction is None):
-            # entering (or resuming a file without the constraint's state): the first arc step
-            # is the constraint's change along a FIRST_STEP x max_step tangent step
-            tau0 = self.constraint.initial_tau(self.solver, self.max_step * FIRST_STEP)
-            if st.tau <= 0:
-                st.tau = tau0
-        if st.tau_min < 0:
-            st.tau_min = st.tau * ARC_COLLAPSE
-        result = self._checked(self.solver.solve_along(self.constraint, st.tau))
-        self._count(result)
-        if not result.converged:
-            self._reject(saved, result.reason)
-            st.arc_failures += 1
-            st.tau *= CUT if st.arc_failures == 1 else SECOND_CUT  # a second failure: cut harder
-            if st.tau < st.tau_min:
-                if self.settings.on_unstable == "stop":
-                    st.reason = f"path-following steps collapsed at d = {st.d:.6g} mm ({result.reason})"
-                    return
-                log.info("path-following stalled at d = %.6g mm (%s); trying a jump", st.d, result.reason)
-                self._jump_off_path()
-            return
-        with self._clock():
-            figures = p.state()
-        d_try = p.grip_displacement
-        change = figures.separation_change
-        if change > STEP_SLACK or abs(d_try - st.d) > self.max_step:
-            self._reject(saved, f"opening change {change:.3g}, grip step {abs(d_try - st.d) / self.max_step:.3g} "
-                                "of their bounds")
-            st.tau *= max(MIN_CUT, STEP_TARGET / max(change, abs(d_try - st.d) / self.max_step))
-            return
-        st.arc_failures = 0
-        f_try = p.force_per_unit()
-        st.step = d_try - st.d
-        rec, figures = self._accept(result, d_try, f_try, False)
-        self._end_if_separated(figures, past_peak=True)
-        if (not st.reason and self.settings.snap_back == "jump" and st.step < 0
-                and 0 < st.force < PAST_PEAK * st.peak_f):
-            # the path turns back well past its peak: unstable under grip control, which jumps
-            log.info("snap-back at d = %.6g mm, force %.3g of the peak: jumping", st.d,
-                     st.force / st.peak_f)
-            self._jump_off_path()
-        else:  # the grip step is bounded too (by max_step): aim below both bounds
-            st.tau *= self._growth(result, max(change, abs(st.step) / self.max_step))
-        self._accepted(rec)
+            profile=self.timing.table())
 
     # --- what the phases share ---------------------------------------------------------------
-    def _checked(self, result):
+    def checked(self, result):
         """A converged result whose state has an inverted element counts as failed (the step is
         then cut)."""
         if result.converged and not self.problem.admissible():
@@ -484,23 +281,23 @@ class Protocol:
             return dataclasses.replace(result, converged=False, reason="inverted_element")
         return result
 
-    def _count(self, result) -> None:
+    def count(self, result) -> None:
         self.st.newton_iterations += result.iterations
         self.st.factorizations += result.factorizations
 
-    def _reject(self, saved, why: str) -> None:
+    def reject(self, saved, why: str) -> None:
         self.problem.restore(saved)
         self.st.rejected += 1
         log.debug("step rejected at d = %.6g mm (%s): %s", self.st.d, self.st.phase, why)
 
-    def _jump_off_path(self) -> None:
+    def jump_off_path(self) -> None:
         """Leave path-following (back to displacement control, the constraint dropped) and jump
         from the last accepted state."""
         st = self.st
         st.mode, st.tau, st.tau_min, self.constraint = "displacement", 0.0, -1.0, None
-        self._start_jump()
+        self.start_jump()
 
-    def _start_jump(self) -> None:
+    def start_jump(self) -> None:
         """Jump from the last accepted state. Where its force is the largest so far (the path
         still rising: steps collapsed before the peak), the nearest equilibrium (relaxation)
         is tried before the stress-free substrate, which would skip the rest of the rise."""
@@ -509,7 +306,7 @@ class Protocol:
         st.jump_attempts = jump_attempts(self.problem, self.problem.grip_displacement + st.step,
                                          rising=st.force > 0 and st.force >= st.peak_f)
 
-    def _collapsed(self, result) -> None:
+    def collapsed(self, result) -> None:
         """Displacement steps have collapsed below min_step: jump (retract), or stop."""
         st, p = self.st, self.problem
         if p.dynamic or self.settings.on_unstable == "stop":
@@ -517,11 +314,11 @@ class Protocol:
             st.reason = f"{kind} collapsed at d = {st.d:.6g} mm during {st.phase} ({result.reason})"
         elif st.phase == "retract":
             log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
-            self._start_jump()
+            self.start_jump()
         else:
             st.reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
 
-    def _growth(self, result, change: float) -> float:
+    def growth(self, result, change: float) -> float:
         """Factor for the next step after an accepted one: x GROWTH after an easy step (<=
         EASY_ITERATIONS Newton iterations, or with tangent reuse <= EASY_TANGENTS fresh
         tangents: its cheap iterations with a kept tangent do not count), else x 1; never more
@@ -532,11 +329,11 @@ class Protocol:
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow
 
-    def _accept(self, result, d_new: float, f_new: float, jump: bool):
+    def accept(self, result, d_new: float, f_new: float, jump: bool):
         """Accept the converged state: commit the interface history, record the step, update
         the peak. Returns (record, interface figures of the committed step)."""
         st, p = self.st, self.problem
-        with self._clock():
+        with self.timing.clock():
             p.commit()
             figures = p.state()  # of the committed state (damage includes this step)
             elastic, interface = p.energies()
@@ -557,11 +354,11 @@ class Protocol:
             st.peak_f, st.peak_d = st.force, st.d
         return rec, figures
 
-    def _accepted(self, rec) -> None:
+    def accepted(self, rec) -> None:
         if self.on_accept is not None:
             self.on_accept(rec, self.st)
 
-    def _end_if_separated(self, figures, past_peak: bool) -> None:
+    def end_if_separated(self, figures, past_peak: bool) -> None:
         """Separated when the force is back to zero and no bonded point is open (``past_peak``:
         and d beyond the peak; path-following may meet separation behind it, after a
         snap-back); given up when d is far beyond any separation."""
