@@ -1,7 +1,6 @@
 """Threads a process may use (ngrve.runtime.cores) and NGSolve's kernel cache
 (ngrve.physics.kernel_cache): counts and files, no timings."""
 
-import os
 import shutil
 import subprocess
 import sys
