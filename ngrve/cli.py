@@ -226,9 +226,11 @@ def _error_estimate_rows(sim, out) -> list[tuple[str, str]]:
 def profile_table(profile: dict, setup: float) -> str:
     """The time split of a run (:meth:`ngrve.solve.protocol.Protocol.profile`) as a text table,
     seconds by phase and kind, with the share of the run's protocol time."""
-    kinds = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other", "total")
+    kinds = ("assemble", "factor", "solve", "krylov", "residual", "constraint", "interface", "other",
+             "total")
     total = sum(row["total"] for row in profile.values()) or 1.0
     lines = [f"{'phase':<10}" + "".join(f"{k:>11}" for k in kinds) + f"{'tries':>7}{'accepted':>9}"]
+    profile = {stage: {"krylov": 0.0, **row} for stage, row in profile.items()}  # (older files)
     rows = list(profile.items()) + [("all", {k: sum(r[k] for r in profile.values())
                                               for k in kinds + ("tries", "accepted")})]
     for stage, row in rows:

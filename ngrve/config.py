@@ -197,6 +197,13 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``"auto"`` | ``"sparsecholesky"`` | ``"pardiso"`` | ``"umfpack"``: sparse direct solver
         (auto: the first of the three that solves a tangent accurately, per factorisation; one
         that failed is tried again after 4, 8, 16, ... factorisations).
+    ``linear = "auto"``
+        ``"auto"`` | ``"direct"`` | ``"krylov"``: how a Newton iteration solves a tangent that
+        changed too much to reuse a factorisation (chord iterations, ``tangent_reuse``):
+        "direct" factorises it; "krylov" assembles it and solves it by GMRES preconditioned
+        with the last factorisation, factorising only where GMRES needs more than 15 of its 30
+        iterations (:mod:`ngrve.solve.linear`). "auto": "krylov" from 10000 DOFs, where a
+        factorisation costs more than a Krylov solve (measured in README, "Linear solves").
     ``compile = "auto"``
         ``"auto"`` | ``"real"`` (compile always) | ``"none"`` (interpreted): energies compiled
         to machine code by NGSolve's ``Compile(realcompile=True)``. "auto" compiles the bulk
@@ -307,6 +314,7 @@ MeshBuild = Literal["netgen", "wedge_images"]
 Fidelity = Literal["custom", "draft", "standard", "reference"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
+LinearMethod = Literal["auto", "direct", "krylov"]
 
 
 class CohesivePreset(NamedTuple):
@@ -731,6 +739,7 @@ class SolverConfig(_Section):
     method: Method = "arclength"
     arc_constraint: ArcConstraint = "opening"
     inverse: Inverse = "auto"
+    linear: LinearMethod = "auto"
     compile: CompileMode = "auto"
     threads: int = field(default=0, metadata=_at_least(0))
     newton_tol: float = field(default=1e-8, metadata=_above(0))

@@ -245,6 +245,33 @@ def test_resume_continues_bit_identically(run, tmp_path, stage):
     assert (again.steps, again.rejected_steps) == (sim.result.steps, sim.result.rejected_steps)
 
 
+def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
+    """With Krylov solves (solver.linear = "krylov") the preconditioner is the factorisation of
+    an earlier tangent than the form's matrix: the checkpoint keeps that tangent's values, so a
+    run interrupted on the path-following branch and resumed retraces the uninterrupted one to
+    the last bit (one thread)."""
+    from ngrve.simulate import resume
+
+    config = FAST + ["solver.linear=krylov"]
+    whole = simulate(load_config(None, config), "").result
+    assert whole.completed, whole.reason
+    h = whole.history
+    stop_at = max(range(len(h)), key=lambda i: h[i].force) + 8
+    out = tmp_path / "cut.h5"
+
+    def stop(rec):
+        if rec.step >= stop_at:
+            raise _Interrupt
+
+    with pytest.raises(_Interrupt):
+        simulate(load_config(None, config), str(out), callback=stop)
+    again = resume(out).result
+    for name in ("displacement", "force", "newton_iterations", "factorizations", "step_size"):
+        np.testing.assert_array_equal([getattr(r, name) for r in again.history],
+                                      [getattr(r, name) for r in h], err_msg=name)
+    assert again.pull_off_force == whole.pull_off_force
+
+
 def test_other_schema_is_refused(run, tmp_path):
     path, _ = run
     old = tmp_path / "old.h5"
@@ -385,7 +412,7 @@ def test_profile_accounts_for_the_run(run):
     assert {"compress", "retract", "follow"} <= set(profile)
     assert sum(r["accepted"] for r in profile.values()) == sim.result.steps
     assert sum(r["tries"] for r in profile.values()) == sim.result.steps + sim.result.rejected_steps
-    kinds = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other")
+    kinds = ("assemble", "factor", "solve", "krylov", "residual", "constraint", "interface", "other")
     for row in profile.values():
         assert sum(row[k] for k in kinds) == pytest.approx(row["total"], rel=1e-9, abs=1e-12)
         assert all(row[k] >= 0 for k in kinds[:-1])

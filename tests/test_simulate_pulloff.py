@@ -176,18 +176,36 @@ def test_axisym_pull_off_does_not_depend_on_the_grip_step():
 
 def test_nominal_axisym_counts():
     """Counts, not times (issues 17, 29), on one thread: the nominal axisymmetric cell at 10
-    el/r takes at most 100 factorisations, 500 Newton iterations and 2 rejected steps
-    (measured 97, 476 and 1 over 87 accepted steps, interpreted; before the arc-length secant
-    predictor and the grip-step aim of path-following 98, 623 and 18), and jumping its
+    el/r takes at most 140 factorisations (the tangent predictors' included), 500 Newton
+    iterations and 2 rejected steps (measured 133, 476 and 1 over 87 accepted steps; the
+    factorisations counted 97 while the predictors' 36 went uncounted; before the arc-length
+    secant predictor and the grip-step aim of path-following 623 iterations and 18 rejected
+    steps), and jumping its
     snap-back (the default) costs at most 60% of the Newton iterations of tracing it to
     separation for the same pull-off, bitwise."""
     jumped, traced = (_run("geometry.cell=axisym", "solver.threads=1", f"solver.snap_back={mode}").result
                       for mode in ("jump", "follow"))
     assert jumped.completed and traced.completed
-    assert jumped.factorizations <= 100
+    assert jumped.factorizations <= 140
     assert jumped.newton_iterations <= 500 and jumped.rejected_steps <= 2
     assert jumped.newton_iterations <= 0.6 * traced.newton_iterations
     assert jumped.pull_off_force == traced.pull_off_force
+
+
+def test_krylov_solves_agree_with_direct_ones():
+    """solver.linear = "krylov" (GMRES preconditioned with an earlier factorisation, issue 29)
+    against "direct" on the nominal axisymmetric cell, one thread: the same pull-off within
+    2e-3 (the two take different steps, and the path's step error is of that order: 1e-3 for a
+    4x finer grip step in test_axisym_pull_off_does_not_depend_on_the_grip_step; measured
+    0.11%), at most a fifth of the factorisations and 70% of the Newton iterations (measured 14
+    against 133, 268 against 476), no more rejected steps."""
+    direct, krylov = (_run("geometry.cell=axisym", "solver.threads=1", f"solver.linear={m}").result
+                      for m in ("direct", "krylov"))
+    assert direct.completed and krylov.completed, krylov.reason
+    assert krylov.pull_off_force == pytest.approx(direct.pull_off_force, rel=2e-3)
+    assert krylov.factorizations <= 0.2 * direct.factorizations
+    assert krylov.newton_iterations <= 0.7 * direct.newton_iterations
+    assert krylov.rejected_steps <= direct.rejected_steps
 
 
 def test_run_writes_history(tmp_path):

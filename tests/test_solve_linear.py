@@ -78,3 +78,53 @@ def test_refactorisation_in_place_solves_the_new_values():
             kept.append(linear.kept)
             assert np.allclose(out.FV().NumPy(), exact.FV().NumPy(), rtol=1e-10, atol=1e-14)
         assert kept[0] is kept[1] and linear.factorizations == 2
+
+
+def test_krylov_solve_with_an_earlier_factorisation():
+    """GMRES preconditioned with the factorisation of an earlier tangent (c = 1) solves a changed
+    one (c = 3) to its tolerance: the relative error of x within 10 eta (the preconditioned
+    residual bounds it up to the conditioning of P K, close to 1 here); no factorisation is
+    made for it. Without a factorisation, or with too few iterations, it reports failure."""
+    mesh = ng.Mesh(unit_square.GenerateMesh(maxh=0.2))
+    fes = ng.H1(mesh, order=2, dirichlet="left")
+    u, v = fes.TnT()
+    c = ng.Parameter(1.0)
+    a = ng.BilinearForm(ng.grad(u) * ng.grad(v) * ng.dx + 100 * c * u * v * ng.dx)
+    rhs = ng.LinearForm(v * ng.dx).Assemble().vec
+    linear = DirectSolver("sparsecholesky")
+    out, exact = rhs.CreateVector(), rhs.CreateVector()
+    a.Assemble()
+    assert not linear.krylov(a.mat, rhs, out, 1e-6, 30)  # nothing to precondition with
+    assert linear.solve(a.mat, fes.FreeDofs(), rhs, out)
+    # the values the preconditioner was made from are not kept unless asked (checkpoints)
+    assert linear.pre is not None and linear.pre_values is None
+    c.Set(3.0)
+    a.Assemble()
+    exact.data = a.mat.Inverse(fes.FreeDofs(), inverse="umfpack") * rhs
+    x = exact.FV().NumPy()
+    for eta in (1e-3, 1e-8):
+        assert linear.krylov(a.mat, rhs, out, eta, 30)
+        err = np.linalg.norm(out.FV().NumPy() - x) / np.linalg.norm(x)
+        assert err <= 10 * eta
+        assert 0 < linear.krylov_last <= 30
+    assert linear.factorizations == 1
+    assert not linear.krylov(a.mat, rhs, out, 1e-12, 1)
+
+
+def test_gmres_solves_a_nonsymmetric_system_to_its_tolerance():
+    """ngrve.solve.linear.gmres (used on the bordered systems of path-following): on a
+    nonsymmetric, indefinite 40 x 40 system with eigenvalues away from 0 it reaches the asked
+    relative residual in at most n iterations, and reports failure when given too few."""
+    from ngrve.solve.linear import gmres
+
+    rng = np.random.default_rng(3)
+    n = 40
+    A = np.diag(np.linspace(-3.0, 5.0, n) + 0.05) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    b = rng.standard_normal(n)
+    for eta in (1e-4, 1e-10):
+        x, its, ok = gmres(lambda v: A @ v, b, eta, n)
+        assert ok and its <= n
+        assert np.linalg.norm(b - A @ x) <= eta * np.linalg.norm(b) * (1 + 1e-6)
+    x, its, ok = gmres(lambda v: A @ v, b, 1e-10, 3)
+    assert not ok and its == 3
+    assert gmres(lambda v: A @ v, np.zeros(n), 1e-8, 5)[1:] == (0, True)

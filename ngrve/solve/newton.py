@@ -33,6 +33,17 @@ failures and doubled the cost of the other 14). Assembling the tangent (second d
 the energy by NGSolve) and factorising it cost about 10 times a residual evaluation here
 (nominal wedge: 20 ms and 18 ms against 3 ms), so a chord iteration that contracts by
 rho <= 0.25 is cheaper than a Newton iteration that would gain the same.
+
+Krylov solves (``krylov`` = k > 0, ``solver.linear = "krylov"``): where a fresh tangent is
+needed, it is assembled and K dU = -R is solved by GMRES preconditioned with the last
+factorisation (:meth:`~ngrve.solve.linear.DirectSolver.krylov`; a bordered system solves its
+second right-hand side K b = -K e the same way) to the relative tolerance
+eta = min(KRYLOV_ETA, max(KRYLOV_ETA_MIN, KRYLOV_AIM tol / m)), so that the linear error alone
+would leave a merit below KRYLOV_AIM x tol; the Newton iteration is then one of the exact
+tangent, without its factorisation. Where GMRES does not reach eta within k iterations the
+tangent is factorised as before; where it needed more than KRYLOV_REFRESH x k, the next fresh
+tangent is factorised (the preconditioner has aged). The tangent predictor solves the same way
+(to KRYLOV_PREDICT).
 """
 
 from __future__ import annotations
@@ -60,6 +71,12 @@ MIN_ALPHA = 1.0 / 64
 # iterations with a kept tangent count too, up to KEPT_BUDGET x max_iterations in all
 KEPT_BUDGET = 3
 CONSTRAINT_TOL = 1e-6  # |constraint residual| / tau at convergence of a bordered solve
+# Krylov solves of fresh tangents (options.krylov > 0): relative tolerance (krylov_tolerance)
+KRYLOV_ETA = 1e-2
+KRYLOV_ETA_MIN = 1e-7
+KRYLOV_AIM = 0.1
+KRYLOV_PREDICT = 1e-3  # the tangent predictor's
+KRYLOV_REFRESH = 0.5  # x options.krylov: a solve that took more makes the next fresh tangent factorised
 
 
 @dataclass(frozen=True)
@@ -71,6 +88,7 @@ class NewtonResult:
     # or the reason a constraint refused a converged state ("unloading")
     reason: str
     factorizations: int
+    predicted: int = 0  # of the factorisations, those of predictors before the Newton loop
 
 
 @dataclass(frozen=True)
@@ -84,6 +102,7 @@ class NewtonOptions:
     reuse: float = 0.0
     line_search: bool = True
     min_alpha: float = MIN_ALPHA
+    krylov: int = 0  # GMRES iterations allowed for a Krylov solve of a fresh tangent (0: none)
 
 
 class System:
@@ -120,6 +139,12 @@ class System:
         """Complete the direction from ``du`` = K^-1 R; False if it does not exist."""
         return True
 
+    def krylov_solve(self, eta: float, maxiter: int) -> bool:
+        """``du`` <- K^-1 R with the tangent just assembled, by a Krylov solve preconditioned
+        with the last factorisation (and whatever else :meth:`direction` needs with this
+        tangent); False where a solve did not converge."""
+        return self.linear.krylov(self.form.mat, self.res, self.du, eta, maxiter)
+
     def mark(self) -> None:
         self.u0.data = self.vec
 
@@ -154,6 +179,7 @@ class Bordered(System):
         self.b = vec.CreateVector()
         self.d = self.d0 = d
         self.c, self.g = 0.0, None  # constraint residual and gradient, set by merit()
+        self.b_krylov = False  # the direction was solved for the tangent just assembled (krylov_solve)
 
     def merit(self) -> float:
         t0 = time.perf_counter()
@@ -162,8 +188,61 @@ class Bordered(System):
         m = self.residual_merit()
         return max(m, self.tol * abs(self.c) / (CONSTRAINT_TOL * abs(self.tau)))
 
+    def krylov_solve(self, eta: float, maxiter: int) -> bool:
+        """The bordered system of this tangent,
+            [K_ff  (K e)_f] [dU_f]     [R_f]
+            [g_f^T  g . e ] [dd  ] = - [c  ],
+        by GMRES (:func:`ngrve.solve.linear.gmres`) on all n + 1 unknowns at once, left-
+        preconditioned by the same system with K_ff^-1 replaced by the last factorisation P
+        (the chord solve: x = P r + y b, y = (s - g . P r) / (g . b + g . e), b = -P (K e)_f).
+        Solving a and b of :meth:`direction` apart would not do: near a limit point K_ff is
+        nearly singular, a and b are large and nearly parallel, and only their combination is
+        small; two inexact solves do not cancel as two exact ones do."""
+        linear, K, free = self.linear, self.form.mat, self.free
+        if linear.pre is None:
+            return False
+        self.Ke.data = K * self.e
+        self.b.data = -1.0 * (linear.pre * self.Ke)
+        b_np = self.b.FV().NumPy().copy()
+        k_np = np.where(free, self.Ke.FV().NumPy(), 0.0)
+        g_f = np.where(free, self.g, 0.0)
+        gamma = float(np.dot(self.g, self.e_np))
+        denom = float(np.dot(g_f, b_np)) + gamma
+        if not abs(denom) > 1e-300:
+            return False
+        x_vec, y_vec = self.Ke.CreateVector(), self.Ke.CreateVector()
+        x_np = x_vec.FV().NumPy()
+
+        def chord(r: np.ndarray, s: float) -> np.ndarray:  # M^-1 [r; s]
+            x_np[:] = r
+            y_vec.data = linear.pre * x_vec
+            Pr = y_vec.FV().NumPy()
+            y = (s - float(np.dot(g_f, Pr))) / denom
+            return np.append(Pr + y * b_np, y)
+
+        def apply(z: np.ndarray, precondition) -> np.ndarray:
+            if precondition is None:
+                return chord(z[:-1], z[-1])
+            x, y = z[:-1], z[-1]
+            x_np[:] = x
+            y_vec.data = K * x_vec
+            top = np.where(free, y_vec.FV().NumPy(), 0.0) + y * k_np
+            return chord(top, float(np.dot(g_f, x)) + gamma * y)
+
+        rhs = np.append(-np.where(free, self.res.FV().NumPy(), 0.0), -self.c)
+        z = linear.krylov_apply(apply, rhs, eta, maxiter)
+        if z is None:
+            return False
+        self.dd = float(z[-1])
+        self.dU = z[:-1] + self.dd * self.e_np
+        self.b_krylov = True
+        return True
+
     def direction(self, fresh: bool) -> bool:
         linear = self.linear
+        if self.b_krylov:
+            self.b_krylov = False  # dU and dd solved by krylov_solve
+            return True
         if linear.kept_border[0] != linear.factorizations:
             # b for this tangent (the factorisation count names it: a refactorisation in place
             # keeps the inverse object); form.mat is the matrix it was factorised from
@@ -229,8 +308,13 @@ def iterate(system: System, options: NewtonOptions,
             system.form.AssembleLinearization(system.vec)
             linear.timings["assemble"] += time.perf_counter() - t0
             fresh_count += 1
-            if not linear.solve(system.form.mat, system.freedofs, system.res, system.du):
-                return result(False, it, m, "singular")
+            eta = krylov_tolerance(m, merits, o.tol)
+            if not (o.krylov > 0 and linear.pre is not None and not linear.stale
+                    and system.krylov_solve(eta, o.krylov)):
+                if not linear.solve(system.form.mat, system.freedofs, system.res, system.du):
+                    return result(False, it, m, "singular")
+            elif linear.krylov_last > KRYLOV_REFRESH * o.krylov:
+                linear.stale = True  # GMRES is slowing down: factorise the next fresh tangent
         else:
             linear.solve_kept(system.res, system.du)
         if not system.direction(fresh):
@@ -265,6 +349,14 @@ def iterate(system: System, options: NewtonOptions,
             callback(it, m, alpha)
 
 
+def krylov_tolerance(m: float, merits: list[float], tol: float) -> float:
+    """Relative tolerance eta of a Krylov solve at merit m (merits: those of this solve so far):
+    the linear error alone would leave a merit eta m; aimed at KRYLOV_AIM x tol where the
+    iteration is near convergence, never looser than KRYLOV_ETA, nor tighter than
+    KRYLOV_ETA_MIN (the second derivatives' round-off)."""
+    return min(KRYLOV_ETA, max(KRYLOV_ETA_MIN, KRYLOV_AIM * tol / m))
+
+
 def solve(system: Equilibrium, options: NewtonOptions,
           callback: Callable[[int, float, float], None] | None = None) -> NewtonResult:
     """Damped Newton on an equilibrium ``system``; with tangent reuse, a failed solve is
@@ -294,13 +386,15 @@ def solve_bordered(system: Bordered, options: NewtonOptions) -> NewtonResult:
     return result
 
 
-def predict(form, vec, freedofs, increment, linear: DirectSolver) -> bool:
+def predict(form, vec, freedofs, increment, linear: DirectSolver, krylov: int = 0) -> bool:
     """Tangent predictor for a change of Dirichlet data.
 
     ``increment`` holds the prescribed change on the Dirichlet DOFs (zero on the free DOFs).
     With K and R at the current state, the free DOFs move by -K_ff^-1 (R_f + K_fd increment_d),
     so the first Newton iterate of the new load step starts on the tangent of the path instead
     of with the whole change concentrated in the elements next to the loaded boundary.
+    With ``krylov`` > 0 the tangent is solved by GMRES preconditioned with the last
+    factorisation (to KRYLOV_PREDICT) where that converges, else factorised.
     Returns False if the tangent could not be factorised (the state is then unchanged).
     """
     res = vec.CreateVector()
@@ -312,7 +406,11 @@ def predict(form, vec, freedofs, increment, linear: DirectSolver) -> bool:
     linear.timings["assemble"] += t1 - t0
     linear.timings["residual"] += time.perf_counter() - t1
     res.data += form.mat * increment
-    if not linear.solve(form.mat, freedofs, res, du):
-        return False
+    if not (krylov > 0 and linear.pre is not None and not linear.stale
+            and linear.krylov(form.mat, res, du, KRYLOV_PREDICT, krylov)):
+        if not linear.solve(form.mat, freedofs, res, du):
+            return False
+    elif linear.krylov_last > KRYLOV_REFRESH * krylov:
+        linear.stale = True
     vec.data += increment - du
     return True

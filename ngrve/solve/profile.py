@@ -1,6 +1,7 @@
 """Where the wall time of a run goes: seconds by phase and kind of work (``ngrve run --profile``).
 
-Kinds: ``assemble`` (tangents), ``factor``, ``solve`` (back-substitutions), ``residual``
+Kinds: ``assemble`` (tangents), ``factor``, ``solve`` (back-substitutions), ``krylov`` (Krylov
+solves of tangents preconditioned by an earlier factorisation), ``residual``
 (residual evaluations of Newton and its line search), ``constraint`` (the path constraint's
 value and gradient in each merit of a bordered solve), all from the direct solver's timings;
 ``interface`` (committing the interface history, its figures, the energies of each record:
@@ -18,7 +19,7 @@ import time
 from typing import Callable
 
 PROFILE_COUNTS = ("tries", "accepted")
-PROFILE_KINDS = ("assemble", "factor", "solve", "residual", "constraint", "interface", "other",
+PROFILE_KINDS = ("assemble", "factor", "solve", "krylov", "residual", "constraint", "interface", "other",
                  "total") + PROFILE_COUNTS
 
 
@@ -48,7 +49,7 @@ class Profile:
         row = self.rows.setdefault(stage, {k: 0 if k in PROFILE_COUNTS else 0.0 for k in PROFILE_KINDS})
         spent = {k: self.timings[k] - before.get(k, 0.0) for k in self.timings}
         for kind, value in spent.items():
-            row[kind] += value
+            row[kind] = row.get(kind, 0.0) + value  # (a profile resumed from before a kind existed)
         row["interface"] += interface
         row["other"] += seconds - sum(spent.values()) - interface
         row["total"] += seconds

@@ -320,12 +320,16 @@ class Protocol:
 
     def growth(self, result, change: float) -> float:
         """Factor for the next step after an accepted one: x GROWTH after an easy step (<=
-        EASY_ITERATIONS Newton iterations, or with tangent reuse <= EASY_TANGENTS fresh
-        tangents: its cheap iterations with a kept tangent do not count), else x 1; never more
+        EASY_ITERATIONS Newton iterations, or with tangent reuse <= EASY_TANGENTS factorisations
+        in the Newton loop: the predictor's do not count, nor the cheap iterations with a kept
+        tangent), else x 1; never more
         than the opening-change bound allows (``change`` of this step, 1 = at the bound:
         x STEP_TARGET / change), so that a grown step is not rejected by that bound next."""
         reuse = self.settings.tangent_reuse
-        easy = result.factorizations <= EASY_TANGENTS if reuse > 0 else result.iterations <= EASY_ITERATIONS
+        if self.solver.method == "krylov" or reuse <= 0:
+            easy = result.iterations <= EASY_ITERATIONS
+        else:
+            easy = result.factorizations - result.predicted <= EASY_TANGENTS
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow
 

@@ -10,9 +10,23 @@ rows; volume scale, mm^3, on the pressure rows: :meth:`AdhesionProblem.scales`).
 from __future__ import annotations
 
 import dataclasses
+import logging
 
 from .linear import DirectSolver, dof_weights
 from .newton import Bordered, Equilibrium, NewtonOptions, NewtonResult, predict, solve, solve_bordered
+
+
+log = logging.getLogger(__name__)
+
+KRYLOV_ITERATIONS = 30  # GMRES iterations allowed for a Krylov solve (solver.linear = "krylov")
+KRYLOV_DOFS = 10000     # solver.linear = "auto": Krylov solves from this many DOFs (README)
+
+
+def linear_method(linear: str, ndof: int) -> str:
+    """"direct" or "krylov" for ``solver.linear`` on a problem of ``ndof`` DOFs."""
+    if linear != "auto":
+        return linear
+    return "krylov" if ndof >= KRYLOV_DOFS else "direct"
 
 
 class Solver:
@@ -23,8 +37,14 @@ class Solver:
         s = problem.config.solver
         self.linear = DirectSolver(s.inverse)
         self.weights = dof_weights(problem.field.space, problem.scales())
+        self.method = linear_method(s.linear, problem.field.ndof)
+        krylov = KRYLOV_ITERATIONS if self.method == "krylov" else 0
+        self.linear.keep_values = krylov > 0
+        log.info("linear solves: %s (%d DOFs)", self.method, problem.field.ndof)
         self.options = NewtonOptions(tol=s.newton_tol, max_iterations=s.max_newton,
-                                     reuse=s.tangent_reuse, line_search=s.line_search == "backtracking")
+                                     reuse=s.tangent_reuse, line_search=s.line_search == "backtracking",
+                                     krylov=krylov)
+        self._pending = 0  # factorisations of predictors, counted with the next solve
         self._equilibrium = Equilibrium(problem.form, problem.field.gfu.vec, problem.free,
                                         self.weights, self.linear)
 
@@ -39,9 +59,17 @@ class Solver:
             return
         increment = p.grip_increment(d)
         vec = p.field.gfu.vec
-        if not predict(p.form, vec, p.free, increment, self.linear):
+        before = self.linear.factorizations
+        if not predict(p.form, vec, p.free, increment, self.linear, self.options.krylov):
             vec.data += increment
+        self._pending += self.linear.factorizations - before
         p.grip_displacement = d
+
+    def _counted(self, result: NewtonResult) -> NewtonResult:
+        """``result`` with the factorisations of the predictors since the last solve added."""
+        pending, self._pending = self._pending, 0
+        return (dataclasses.replace(result, factorizations=result.factorizations + pending,
+                                    predicted=pending) if pending else result)
 
     def solve(self, max_iterations: int | None = None, reuse: float | None = None) -> NewtonResult:
         """Damped Newton from the current state at fixed grip (``reuse``: tangent reuse factor,
@@ -49,7 +77,7 @@ class Solver:
         o = self.options
         o = dataclasses.replace(o, max_iterations=max_iterations or o.max_iterations,
                                 reuse=o.reuse if reuse is None else reuse)
-        return solve(self._equilibrium, o)
+        return self._counted(solve(self._equilibrium, o))
 
     def solve_along(self, constraint, tau: float) -> NewtonResult:
         """One path-following step of size ``tau`` (:mod:`ngrve.solve.arclength`) from the
@@ -63,7 +91,7 @@ class Solver:
                           p.grip_indicator.vec, constraint, tau, d, self.options.tol)
         result = solve_bordered(system, self.options)
         p.grip_displacement = system.d if result.converged else constraint.d_n
-        return result
+        return self._counted(result)
 
     def checkpoint(self) -> dict:
         return self.linear.checkpoint(self.problem.form)
