@@ -158,9 +158,6 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                 writer = HistoryWriter(path, config, StepRecord, mesh=model.mesh,
                                        command_line=command_line, resume=resume is not None)
             problem = AdhesionProblem(config, model)
-            if writer:
-                writer.set_attributes(dofs=problem.field.ndof,
-                                      interface_rule_order=problem.interface.history.rule_order)
             state = records = None
             if resume is not None:
                 prepare, state, records = resume
@@ -177,6 +174,10 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                     snapshots.on_accept(rec, st)
 
             protocol = Protocol(problem, on_step, state=state, history=records, on_accept=on_accept)
+            if writer:  # linear_solves: what solver.linear = "auto" chose (provenance)
+                writer.set_attributes(dofs=problem.field.ndof,
+                                      interface_rule_order=problem.interface.history.rule_order,
+                                      linear_solves=protocol.solver.method)
             if resume is not None:
                 prepare(protocol, writer)
             setup = time.perf_counter() - start

@@ -64,6 +64,7 @@ def test_round_trip(run):
     assert h.summary["pull_off_force"] == sim.result.pull_off_force
     assert h.summary["apparent_pull_off_stress"] == pytest.approx(sim.apparent_pull_off_stress)
     assert h.summary["reason"] == "separated"
+    assert h.attrs["linear_solves"] == "direct"  # solver.linear = "auto" below 10000 DOFs
     for key in ("ngrve_version", "ngsolve_version", "netgen_version", "host", "command_line",
                 "created", "git_commit"):
         assert key in h.attrs
@@ -216,48 +217,10 @@ class _Interrupt(Exception):
     pass
 
 
-@pytest.mark.parametrize("stage", ["retract", "follow"])
-def test_resume_continues_bit_identically(run, tmp_path, stage):
-    """A run interrupted after a step of the given stage (displacement-controlled retraction, or
-    path-following, whose constraint and kept tangent are checkpointed too) and resumed from its
-    last snapshot gives the uninterrupted run's history to the last bit (one thread)."""
+def _interrupted_and_resumed(config, whole, stop_at: int, out):
+    """Run ``config`` into ``out`` until the step ``stop_at`` is accepted, resume it from its last
+    snapshot, and check it against the uninterrupted result ``whole``, to the last bit."""
     from ngrve.simulate import resume
-
-    _, sim = run
-    h = sim.result.history
-    peak = max(range(len(h)), key=lambda i: h[i].force)
-    # retract: early in the retraction; follow: past the peak (path-following begins where the
-    # retract branch softens, before the peak)
-    stop_at = next(r.step for r in h if r.phase == "retract") + 3 if stage == "retract" else peak + 8
-    out = tmp_path / "cut.h5"
-
-    def stop(rec):
-        if rec.step >= stop_at:
-            raise _Interrupt
-
-    with pytest.raises(_Interrupt):
-        simulate(load_config(None, FAST), str(out), callback=stop)
-    again = resume(out).result
-    for name in ("displacement", "force", "newton_iterations", "factorizations", "step_size"):
-        np.testing.assert_array_equal([getattr(r, name) for r in again.history],
-                                      [getattr(r, name) for r in sim.result.history], err_msg=name)
-    assert again.pull_off_force == sim.result.pull_off_force
-    assert (again.steps, again.rejected_steps) == (sim.result.steps, sim.result.rejected_steps)
-
-
-def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
-    """With Krylov solves (solver.linear = "krylov") the preconditioner is the factorisation of
-    an earlier tangent than the form's matrix: the checkpoint keeps that tangent's values, so a
-    run interrupted on the path-following branch and resumed retraces the uninterrupted one to
-    the last bit (one thread)."""
-    from ngrve.simulate import resume
-
-    config = FAST + ["solver.linear=krylov"]
-    whole = simulate(load_config(None, config), "").result
-    assert whole.completed, whole.reason
-    h = whole.history
-    stop_at = max(range(len(h)), key=lambda i: h[i].force) + 8
-    out = tmp_path / "cut.h5"
 
     def stop(rec):
         if rec.step >= stop_at:
@@ -268,8 +231,36 @@ def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
     again = resume(out).result
     for name in ("displacement", "force", "newton_iterations", "factorizations", "step_size"):
         np.testing.assert_array_equal([getattr(r, name) for r in again.history],
-                                      [getattr(r, name) for r in h], err_msg=name)
+                                      [getattr(r, name) for r in whole.history], err_msg=name)
     assert again.pull_off_force == whole.pull_off_force
+    assert (again.steps, again.rejected_steps) == (whole.steps, whole.rejected_steps)
+
+
+@pytest.mark.parametrize("stage", ["retract", "follow"])
+def test_resume_continues_bit_identically(run, tmp_path, stage):
+    """A run interrupted after a step of the given stage (displacement-controlled retraction, or
+    path-following, whose constraint and kept tangent are checkpointed too) and resumed from its
+    last snapshot gives the uninterrupted run's history to the last bit (one thread)."""
+    _, sim = run
+    h = sim.result.history
+    peak = max(range(len(h)), key=lambda i: h[i].force)
+    # retract: early in the retraction; follow: past the peak (path-following begins where the
+    # retract branch softens, before the peak)
+    stop_at = next(r.step for r in h if r.phase == "retract") + 3 if stage == "retract" else peak + 8
+    _interrupted_and_resumed(FAST, sim.result, stop_at, tmp_path / "cut.h5")
+
+
+def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
+    """With Krylov solves (solver.linear = "krylov") the preconditioner is the factorisation of
+    an earlier tangent than the form's matrix: the checkpoint keeps that tangent's values, so a
+    run interrupted on the path-following branch and resumed retraces the uninterrupted one to
+    the last bit (one thread)."""
+    config = FAST + ["solver.linear=krylov"]
+    whole = simulate(load_config(None, config), "").result
+    assert whole.completed, whole.reason
+    h = whole.history
+    _interrupted_and_resumed(config, whole, max(range(len(h)), key=lambda i: h[i].force) + 8,
+                             tmp_path / "cut.h5")
 
 
 def test_other_schema_is_refused(run, tmp_path):

@@ -31,7 +31,10 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   written ``max_opening`` before 2026-12-17 and still read under that name; ``bonded``, bond
   positions and normals), the state of the solver a resume needs (``kept_tangent``, the values
   of a tangent kept for reuse, and ``kept_solver``, are kept once, in ``resume/`` with the
-  ``step`` of the snapshot they belong to, the largest; ``linear_skip``, ``linear_backoff``; Riks
+  ``step`` of the snapshot they belong to, the largest; ``linear_skip``, ``linear_backoff``;
+  with Krylov solves ``kept_tangent`` is the preconditioner's tangent, ``kept_chord`` says
+  whether chord iterations use it too and ``kept_stale`` whether the next fresh tangent is
+  factorised; Riks
   path-following: ``riks_direction``, ``riks_start``) and, as
   attributes, the ``labels`` (first_contact, max_compression, peak, every, last), the grip
   ``displacement`` and the protocol ``state`` (JSON) from which ``ngrve run --resume`` goes on.
