@@ -533,3 +533,18 @@ def test_direct_probe_against_upscaled(tmp_path, monkeypatch):
     twin = row["twins"][1]
     assert row["curve"][1][-1] < 0.9 * row["pull_off_force"] and twin["reason"] == "separated"
     assert row["pull_off_force"] / twin["pull_off_force"] == pytest.approx(1.0, abs=UPSCALED_TOLERANCE)
+
+
+def test_scaling_fast():
+    """The cost-per-tangent benchmark measures its row in a process of its own: the DOFs of the
+    case, positive times, a back-substitution cheaper than the factorisation it uses, and a
+    Krylov solve of the moved tangent, preconditioned with the first one's factorisation, that
+    converges within its 60 iterations."""
+    report = _load("scaling").main(["--fast", "--threads", "1"])
+    (row,) = report["rows"]
+    assert "failed" not in row, row.get("failed")
+    assert row["dofs"] > 1000 and row["nze"] > row["dofs"]
+    assert min(row["assemble"], row["factor"], row["update"], row["residual"]) > 0
+    assert row["back_substitution"] < row["factor"]
+    assert row["krylov"] is not None and 0 < row["krylov_iterations"] <= 60
+    assert (STUDIES / "out" / "scaling.png").stat().st_size > 10_000
