@@ -27,6 +27,7 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 INVERSES = ("sparsecholesky", "pardiso", "umfpack")
+KRYLOV_REFRESH = 0.5  # x maxiter: a Krylov solve that took more makes the next fresh tangent factorised
 
 
 class DirectSolver:
@@ -67,9 +68,7 @@ class DirectSolver:
         self.pre_values = None
         self.keep_values = False
         self.stale = False  # a Krylov solve was slow: factorise the next fresh tangent
-        self.krylov_iterations = 0  # GMRES iterations of all Krylov solves
-        self.krylov_last = 0        # GMRES iterations of the last Krylov solve
-        self.krylov_solves = [0, 0]  # Krylov solves converged, not converged
+        self.krylov_last = 0  # GMRES iterations of the last Krylov solve
         self.used = {name: 0 for name in self.candidates}  # successful factorisations per solver
         self._skip = {name: 0 for name in self.candidates}  # factorisations still to pass over
         self._backoff = {name: self.RETRY_AFTER for name in self.candidates}
@@ -94,6 +93,11 @@ class DirectSolver:
                            if self.keep_values and self.pre is not None else None)
         return self.kept is not None
 
+    @property
+    def preconditions(self) -> bool:
+        """Whether a Krylov solve may be tried: a factorisation exists and has not aged."""
+        return self.pre is not None and not self.stale
+
     def krylov(self, mat, rhs, out, eta: float, maxiter: int) -> bool:
         """out <- K^-1 rhs by GMRES preconditioned with the last factorisation (module
         docstring), to the relative tolerance ``eta``; False if there is no factorisation, or
@@ -105,15 +109,33 @@ class DirectSolver:
         t0 = time.perf_counter()
         gmres = GMResSolver(mat=mat, pre=self.pre, tol=eta, maxiter=maxiter)
         gmres.Solve(rhs, out)
-        self.timings["krylov"] += time.perf_counter() - t0
-        self.krylov_last = gmres.iterations
-        self.krylov_iterations += gmres.iterations
         r = gmres.residuals
         ok = (len(r) > 0 and all(math.isfinite(x) for x in r)
               and (r[0] == 0 or r[-1] <= eta * r[0]) and np.all(np.isfinite(out.FV().NumPy())))
-        self.krylov_solves[0 if ok else 1] += 1
+        return self._krylov_done(t0, gmres.iterations, maxiter, ok)
+
+    def krylov_operator(self, operator, precondition, rhs: np.ndarray, eta: float,
+                        maxiter: int) -> np.ndarray | None:
+        """x with |M^-1 (rhs - A x)| <= eta |M^-1 rhs| by GMRES, for an operator given as
+        ``operator(x)`` = M^-1 A x and ``precondition(r)`` = M^-1 r (numpy arrays; M^-1 made
+        from the last factorisation by the caller: the bordered systems of path-following,
+        :class:`ngrve.solve.newton.Bordered`); None where it did not converge."""
+        if self.pre is None:
+            return None
+        t0 = time.perf_counter()
+        x, its, ok = gmres(operator, precondition(rhs), eta, maxiter)
+        return x if self._krylov_done(t0, its, maxiter, ok) else None
+
+    def _krylov_done(self, t0: float, iterations: int, maxiter: int, ok: bool) -> bool:
+        """The bookkeeping of a Krylov solve started at ``t0``: its time and iterations, and
+        ``stale`` where it needed more than KRYLOV_REFRESH x ``maxiter`` (the next fresh
+        tangent is then factorised)."""
+        self.timings["krylov"] += time.perf_counter() - t0
+        self.krylov_last = iterations
+        if ok and iterations > KRYLOV_REFRESH * maxiter:
+            self.stale = True
         if not ok:
-            log.debug("krylov solve did not converge in %d iterations", gmres.iterations)
+            log.debug("krylov solve did not converge in %d iterations", iterations)
         return ok
 
     def solve_kept(self, rhs, out) -> None:
@@ -121,23 +143,6 @@ class DirectSolver:
         t0 = time.perf_counter()
         out.data = self.kept * rhs
         self.timings["solve"] += time.perf_counter() - t0
-
-    def krylov_apply(self, apply, rhs: np.ndarray, eta: float, maxiter: int) -> np.ndarray | None:
-        """x with |M^-1 (rhs - A x)| <= eta |M^-1 rhs| by GMRES, for an operator A
-        (``apply(x)``, numpy arrays) whose preconditioner M^-1 is made from the last
-        factorisation by the caller and applied inside ``apply`` as ``apply(x, precondition=
-        True)`` = M^-1 A x, ``apply(r, precondition=None)`` = M^-1 r; None where it did not
-        converge (the bordered systems of path-following: :class:`ngrve.solve.newton.Bordered`)."""
-        if self.pre is None:
-            return None
-        t0 = time.perf_counter()
-        x, its, ok = gmres(lambda v: apply(v, precondition=True), apply(rhs, precondition=None),
-                           eta, maxiter)
-        self.timings["krylov"] += time.perf_counter() - t0
-        self.krylov_last = its
-        self.krylov_iterations += its
-        self.krylov_solves[0 if ok else 1] += 1
-        return x if ok else None
 
     def factor(self, mat, freedofs, rhs, out):
         """A checked inverse of ``mat`` on the free DOFs, kept for more right-hand sides, with

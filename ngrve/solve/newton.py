@@ -41,7 +41,7 @@ second right-hand side K b = -K e the same way) to the relative tolerance
 eta = min(KRYLOV_ETA, max(KRYLOV_ETA_MIN, KRYLOV_AIM tol / m)), so that the linear error alone
 would leave a merit below KRYLOV_AIM x tol; the Newton iteration is then one of the exact
 tangent, without its factorisation. Where GMRES does not reach eta within k iterations the
-tangent is factorised as before; where it needed more than KRYLOV_REFRESH x k, the next fresh
+tangent is factorised as before; where it needed more than linear.KRYLOV_REFRESH x k, the next fresh
 tangent is factorised (the preconditioner has aged). The tangent predictor solves the same way
 (to KRYLOV_PREDICT).
 """
@@ -76,7 +76,6 @@ KRYLOV_ETA = 1e-2
 KRYLOV_ETA_MIN = 1e-7
 KRYLOV_AIM = 0.1
 KRYLOV_PREDICT = 1e-3  # the tangent predictor's
-KRYLOV_REFRESH = 0.5  # x options.krylov: a solve that took more makes the next fresh tangent factorised
 
 
 @dataclass(frozen=True)
@@ -179,7 +178,7 @@ class Bordered(System):
         self.b = vec.CreateVector()
         self.d = self.d0 = d
         self.c, self.g = 0.0, None  # constraint residual and gradient, set by merit()
-        self.b_krylov = False  # the direction was solved for the tangent just assembled (krylov_solve)
+        self.solved = False  # dU and dd were solved whole for the tangent just assembled (krylov_solve)
 
     def merit(self) -> float:
         t0 = time.perf_counter()
@@ -220,9 +219,7 @@ class Bordered(System):
             y = (s - float(np.dot(g_f, Pr))) / denom
             return np.append(Pr + y * b_np, y)
 
-        def apply(z: np.ndarray, precondition) -> np.ndarray:
-            if precondition is None:
-                return chord(z[:-1], z[-1])
+        def operator(z: np.ndarray) -> np.ndarray:  # M^-1 A z
             x, y = z[:-1], z[-1]
             x_np[:] = x
             y_vec.data = K * x_vec
@@ -230,18 +227,18 @@ class Bordered(System):
             return chord(top, float(np.dot(g_f, x)) + gamma * y)
 
         rhs = np.append(-np.where(free, self.res.FV().NumPy(), 0.0), -self.c)
-        z = linear.krylov_apply(apply, rhs, eta, maxiter)
+        z = linear.krylov_operator(operator, lambda r: chord(r[:-1], r[-1]), rhs, eta, maxiter)
         if z is None:
             return False
         self.dd = float(z[-1])
         self.dU = z[:-1] + self.dd * self.e_np
-        self.b_krylov = True
+        self.solved = True
         return True
 
     def direction(self, fresh: bool) -> bool:
         linear = self.linear
-        if self.b_krylov:
-            self.b_krylov = False  # dU and dd solved by krylov_solve
+        if self.solved:
+            self.solved = False
             return True
         if linear.kept_border[0] != linear.factorizations:
             # b for this tangent (the factorisation count names it: a refactorisation in place
@@ -308,13 +305,10 @@ def iterate(system: System, options: NewtonOptions,
             system.form.AssembleLinearization(system.vec)
             linear.timings["assemble"] += time.perf_counter() - t0
             fresh_count += 1
-            eta = krylov_tolerance(m, merits, o.tol)
-            if not (o.krylov > 0 and linear.pre is not None and not linear.stale
-                    and system.krylov_solve(eta, o.krylov)):
+            if not (o.krylov > 0 and linear.preconditions
+                    and system.krylov_solve(krylov_tolerance(m, o.tol), o.krylov)):
                 if not linear.solve(system.form.mat, system.freedofs, system.res, system.du):
                     return result(False, it, m, "singular")
-            elif linear.krylov_last > KRYLOV_REFRESH * o.krylov:
-                linear.stale = True  # GMRES is slowing down: factorise the next fresh tangent
         else:
             linear.solve_kept(system.res, system.du)
         if not system.direction(fresh):
@@ -349,8 +343,8 @@ def iterate(system: System, options: NewtonOptions,
             callback(it, m, alpha)
 
 
-def krylov_tolerance(m: float, merits: list[float], tol: float) -> float:
-    """Relative tolerance eta of a Krylov solve at merit m (merits: those of this solve so far):
+def krylov_tolerance(m: float, tol: float) -> float:
+    """Relative tolerance eta of a Krylov solve at merit m:
     the linear error alone would leave a merit eta m; aimed at KRYLOV_AIM x tol where the
     iteration is near convergence, never looser than KRYLOV_ETA, nor tighter than
     KRYLOV_ETA_MIN (the second derivatives' round-off)."""
@@ -406,11 +400,9 @@ def predict(form, vec, freedofs, increment, linear: DirectSolver, krylov: int = 
     linear.timings["assemble"] += t1 - t0
     linear.timings["residual"] += time.perf_counter() - t1
     res.data += form.mat * increment
-    if not (krylov > 0 and linear.pre is not None and not linear.stale
+    if not (krylov > 0 and linear.preconditions
             and linear.krylov(form.mat, res, du, KRYLOV_PREDICT, krylov)):
         if not linear.solve(form.mat, freedofs, res, du):
             return False
-    elif linear.krylov_last > KRYLOV_REFRESH * krylov:
-        linear.stale = True
     vec.data += increment - du
     return True
