@@ -34,7 +34,7 @@ from netgen import occ
 from .lattice import PlaneCell, axisym_cell_radius, lattice_vectors, min_periodic_pitch, plane_cell
 from .names import (AXIS, GRIP, INTERFACE_BACKING, INTERFACE_PILLAR, RIM, periodic_name, periodic_side,
                     symmetry_name)
-from .sizing import maxh
+from .sizing import RimBand, maxh
 
 _TOL = 1e-9
 
@@ -89,22 +89,6 @@ def _check(pillar_radius: float, pitch: float, thickness: float, rim_size: float
 
 def _default_max_size(pitch: float, thickness: float, rim_size: float) -> float:
     return max(rim_size, min(pitch / 2, thickness / 3))
-
-
-@dataclass(frozen=True)
-class RimBand:
-    """A band of element size ``size`` (mm) around the rim on the bottom face: from
-    ``inner`` mm inside the rim (on the pillar top, where the crack front runs before the peak)
-    to ``outer`` mm outside it (on the backing, where the substrate wraps the rim under the
-    preload), graded by Netgen to ``rim_size`` elsewhere on the pillar top. With ``core`` > 0
-    the size ``size`` holds only within ``core`` mm of the rim on both sides (a fillet's
-    scale), and the rest of the band has ``coarse`` (the cohesive zone's scale)."""
-
-    inner: float
-    outer: float
-    size: float
-    core: float = 0.0
-    coarse: float = 0.0
 
 
 def lattice_cell(kind: str, pillar_radius: float, pitch: float, thickness: float,

@@ -124,7 +124,7 @@ def _mesh_rows(config, model) -> list[tuple[str, str]]:
 
 
 def _band_rows(config) -> list[tuple[str, str]]:
-    from .meshing import rim_band
+    from .sizing import rim_band
 
     m, band = config.mesh, rim_band(config)
     preset = f"  (mesh.fidelity = {m.fidelity})" if m.fidelity != "custom" else ""

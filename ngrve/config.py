@@ -142,16 +142,23 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         fillet is smaller than l: the size rim_fillet / n only within rim_band_core x
         rim_fillet of the rim on both sides, l / n in the rest of the band (resolving a small
         fillet without fillet-sized elements across the whole band).
-    ``fidelity = "custom"``
-        ``"custom"`` (the mesh keys as given) | ``"draft"`` | ``"standard"`` | ``"reference"``
-        (lattice cells): a preset of ``elements_per_radius`` = 10 and a rim band from 0.75 l
-        inside the rim to 1.5 l outside, of ``rim_band_elements`` = 0 / 2 / 8 on the
-        axisymmetric cell and 0 / 2 / 4 on the 3D cells (draft = no band: the default mesh).
-        Their measured errors against the converged references and their times are in README
-        ("Fidelity presets"). Where the band's element would not be finer than the rim size
-        r / 10 (min(rim_fillet, l) >= n r / 10, as for a sharp rim with czm1 or czm2, l = 0.034
-        and 0.142 mm), the preset builds no band. A preset's key left at its
-        default takes the preset's value; one set to another value is an error.
+    ``fidelity = "auto"``
+        ``"auto"`` (the default mesh of the model and rim: the cheapest measured mesh within 1%
+        of the converged pull-off, README "Default meshes") | ``"custom"`` (the mesh keys as
+        given) | ``"draft"`` | ``"standard"`` | ``"reference"`` (lattice cells): a preset of
+        ``elements_per_radius`` = 10 and a rim band from 0.75 l inside the rim to 1.5 l outside,
+        of ``rim_band_elements`` = 0 / 2 / 8 on the axisymmetric cell and 0 / 2 / 4 on the 3D
+        cells (draft = no band). Their measured errors against the converged references and
+        their times are in README ("Fidelity presets"). Where the band's element would not be
+        finer than the rim size r / 10 (min(rim_fillet, l) >= n r / 10, as for a sharp rim with
+        czm1 or czm2, l = 0.034 and 0.142 mm), the preset builds no band. A preset's key left at
+        its default takes the preset's value; one set to another value is an error. With
+        ``"auto"`` a mesh key set to another value makes the mesh the user's (``"custom"``), and
+        a TOML mesh table or ``--set`` that gives any of ``elements_per_radius``,
+        ``elements_in_cohesive_zone`` or the ``rim_band_*`` keys without ``fidelity`` is
+        ``"custom"``. The rules (which preset each model and rim gets) and the measured rows
+        are in :mod:`ngrve.sizing`; a run outside every measured row logs a warning and stores
+        it in its history (attribute ``mesh_error``).
     ``interface_order = 0``
         Integer >= 0: order k of the interface quadrature whose points carry the damage
         history (k + 1 points per segment, NGSolve's rule of degree 2k on triangles); 0 =
@@ -274,7 +281,7 @@ from pathlib import Path
 from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, get_origin
 
 from geometry.lattice import apex_to_pillar, hexagonal_cell_area, lattice_pitch, min_periodic_pitch
-from ngrve import reference
+from ngrve import reference, sizing
 from ngrve.errors import ConfigError
 from ngrve.lengths import BilinearOpenings, cohesive_zone_length, table_work
 
@@ -311,7 +318,7 @@ LineSearch = Literal["backtracking", "none"]
 OnUnstable = Literal["jump", "stop"]
 SnapBack = Literal["follow", "jump"]
 MeshBuild = Literal["netgen", "wedge_images"]
-Fidelity = Literal["custom", "draft", "standard", "reference"]
+Fidelity = Literal["auto", "custom", "draft", "standard", "reference"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
 LinearMethod = Literal["auto", "direct", "krylov"]
@@ -649,14 +656,6 @@ class CohesiveConfig(_Section, BilinearOpenings):
             )
 
 
-# mesh.fidelity: the rim band of each preset, (elements in min(fillet, l) on the axisymmetric
-# cell, on the 3D cells), from 0.75 l inside the rim to 1.5 l outside, 10 elements along the
-# radius elsewhere; measured errors against the converged references in README ("Fidelity")
-FIDELITY_BANDS: Final[dict[str, tuple[int, int]]] = {
-    "draft": (0, 0), "standard": (2, 2), "reference": (8, 4)}
-FIDELITY_BAND_WIDTH: Final[tuple[float, float]] = (0.75, 1.5)  # l inside, outside the rim
-
-
 @dataclass(frozen=True)
 class MeshConfig(_Section):
     """Mesh resolution and element order."""
@@ -675,38 +674,17 @@ class MeshConfig(_Section):
     rim_band_inner: float = field(default=3.0, metadata=_above(0))
     rim_band_outer: float = field(default=6.0, metadata=_above(0))
     rim_band_core: float = field(default=0.0, metadata=_at_least(0))
-    fidelity: Fidelity = "custom"
+    fidelity: Fidelity = "auto"
 
-    def rim_band(self, geometry: GeometryConfig, material: MaterialConfig,
-                 cohesive: CohesiveConfig) -> tuple[float, float, float, float, float] | None:
-        """(inner, outer, size, core, coarse) of the rim band in mm, or None without one
-        (``rim_band_elements`` = n = 0): size = min(rim_fillet, l) / n at the rim (l alone for
-        a sharp rim), from rim_band_inner x l inside the rim to rim_band_outer x l outside,
-        with the cohesive-zone length l = E* w / sigma^2; with a core (rim_band_core > 0 and
-        0 < rim_fillet < l) that size holds within core = rim_band_core x rim_fillet of the
-        rim, and coarse = l / n in the rest of the band (core = 0: coarse = size)."""
-        n = self.rim_band_elements
-        if n <= 0:
-            return None
-        length = cohesive.cohesive_zone_length(material.E_star)
-        rho = geometry.rim_fillet
-        scale = min(rho, length) if rho > 0 else length
-        core = self.rim_band_core * rho if self.rim_band_core > 0 and 0 < rho < length else 0.0
-        return (self.rim_band_inner * length, self.rim_band_outer * length, scale / n,
-                core, length / n if core > 0 else scale / n)
-
-    def rim_size(
-        self, geometry: GeometryConfig, material: MaterialConfig, cohesive: CohesiveConfig
-    ) -> float:
-        """Element size at the pillar rim (lattice) or in the contact zone (probe), in mm.
-
-        cohesive-zone length / elements_in_cohesive_zone if that is > 0, else
-        pillar_radius / elements_per_radius.
-        """
-        if self.elements_in_cohesive_zone > 0:
-            length = cohesive.cohesive_zone_length(material.E_star)
-            return length / self.elements_in_cohesive_zone
-        return geometry.pillar_radius / self.elements_per_radius
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> Self:
+        """The section from a raw TOML table; a table that gives any of the keys a preset sets
+        (:data:`ngrve.sizing.PRESET_KEYS`) without a ``fidelity`` is ``"custom"``: the mesh as
+        given."""
+        _check_keys(cls, table)
+        if "fidelity" not in table and any(k in table for k in sizing.PRESET_KEYS):
+            table = {**table, "fidelity": "custom"}
+        return cls(**table)
 
 
 @dataclass(frozen=True)
@@ -799,8 +777,7 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
 
     def __post_init__(self) -> None:
-        if self.mesh.fidelity != "custom":
-            object.__setattr__(self, "mesh", self._fidelity_mesh())
+        object.__setattr__(self, "mesh", sizing.resolve_mesh(self))
         g = self.geometry
         pillared = g.model == "lattice" or g.surface == "pillars"
         if self.mesh.rim_band_elements > 0 and not pillared:
@@ -808,12 +785,11 @@ class Config:
                               "\"lattice\", or the probe with surface = \"pillars\"")
         if g.model == "probe" and g.surface == "pillars":
             self._check_pillared_probe()
-        band = self.mesh.rim_band(self.geometry, self.material, self.cohesive)
-        h = self.mesh.rim_size(self.geometry, self.material, self.cohesive)
-        if band is not None and band[4] > h:
-            raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band[4]:.4g} mm, "
+        band, h = sizing.rim_band(self), sizing.rim_size(self)
+        if band is not None and band.coarse > h:
+            raise ConfigError("mesh.rim_band_elements", f"gives a band element of {band.coarse:.4g} mm, "
                               f"coarser than the rim size {h:.4g} mm; raise it above "
-                              f"{self.mesh.rim_band_elements * band[4] / h:.3g}")
+                              f"{self.mesh.rim_band_elements * band.coarse / h:.3g}")
         if self.cohesive.activation == "footprint" and self.geometry.model != "lattice":
             raise ConfigError("cohesive.activation", "\"footprint\" (the pillar tops touching at "
                               "first contact) needs geometry.model = \"lattice\" (allowed for the "
@@ -847,38 +823,6 @@ class Config:
             if a <= limit:
                 raise ConfigError("geometry.probe_radius", f"with {load} gives a contact radius of "
                                   f"{a:.4g} mm, {why}; raise probe_radius or {load.split('.')[1]}")
-
-    def _fidelity_mesh(self) -> "MeshConfig":
-        """The mesh section with the keys of its ``fidelity`` preset: a key left at its default
-        takes the preset's value, one set to another value is a conflict."""
-        m = self.mesh
-        if self.geometry.model != "lattice":
-            raise ConfigError("mesh.fidelity", f"{m.fidelity!r} is measured on the lattice cells "
-                              f"only (allowed for geometry.model = {self.geometry.model!r}: custom)")
-        axisym, solid = FIDELITY_BANDS[m.fidelity]
-        n = axisym if self.geometry.cell == "axisym" else solid
-        preset = {"elements_per_radius": 10.0, "elements_in_cohesive_zone": 0.0,
-                  "rim_band_elements": float(n), "rim_band_core": 0.0}
-        if n > 0:
-            trial = dataclasses.replace(m, **preset)
-            size = trial.rim_band(self.geometry, self.material, self.cohesive)[2]
-            h = trial.rim_size(self.geometry, self.material, self.cohesive)
-            if size >= h:
-                # a long cohesive zone (czm1, czm2, small strengths): the rim size h = r / 10 is
-                # already finer than the band would be, so the preset builds no band
-                log.info("mesh.fidelity = %r: the band element %.4g mm would not be finer than the "
-                         "rim size %.4g mm; no rim band", m.fidelity, size, h)
-                preset["rim_band_elements"] = 0.0
-        if preset["rim_band_elements"] > 0:
-            inner, outer = FIDELITY_BAND_WIDTH
-            preset.update(rim_band_inner=inner, rim_band_outer=outer)
-        defaults = MeshConfig()
-        for name, value in preset.items():
-            given = getattr(m, name)
-            if given != value and given != getattr(defaults, name):
-                raise ConfigError(f"mesh.{name}", f"conflicts with mesh.fidelity = {m.fidelity!r} "
-                                  f"({value:g}); set mesh.fidelity = \"custom\" to give your own mesh")
-        return dataclasses.replace(m, **preset)
 
     @property
     def E_star(self) -> float:
@@ -932,8 +876,14 @@ class Config:
 
         ``config.replace(**{"geometry.cell": "triangle"})``. Changing ``cohesive.preset`` to a
         preset also takes that preset's work, strength and stiffness unless they are changed too.
+        A mesh of ``fidelity`` "auto" or a preset is resolved again for the changed config
+        (another cell or rim gets its own preset keys) unless the changes give mesh keys.
         """
-        return self.from_dict(_merged(self.to_dict(), changes))
+        raw = self.to_dict()
+        if not any(key.startswith("mesh.") and key.split(".", 1)[1] in sizing.PRESET_KEYS
+                   for key in changes):
+            raw["mesh"] = sizing.unresolved(raw["mesh"])  # the preset resolves afresh
+        return self.from_dict(_merged(raw, changes))
 
 
 def load_config(

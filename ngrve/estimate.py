@@ -2,7 +2,9 @@
 
 The run is repeated with the element size at the rim doubled (h -> 2 h): the refinement knob
 that sets it halved, ``mesh.rim_band_elements`` where a rim band is built, else
-``mesh.elements_in_cohesive_zone`` where given, else ``mesh.elements_per_radius``. The
+``mesh.elements_in_cohesive_zone`` where given, else ``mesh.elements_per_radius``. A default or
+preset band (``mesh.fidelity`` not "custom") whose half would be coarser than the rim size
+r / 10 is dropped instead: the coarser level of the standard band is the draft mesh. The
 estimate of the mesh error of the pull-off F_h (N per pillar, or per probe) is
 
     e = |F_h - F_2h|,
@@ -49,7 +51,16 @@ def coarser(config: Config) -> tuple[Config, str]:
     else:
         key, value = "elements_per_radius", m.elements_per_radius / 2
     try:
-        coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, fidelity="custom", **{key: value}))
+        try:
+            coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, fidelity="custom", **{key: value}))
+        except ConfigError:
+            if m.fidelity == "custom" or key != "rim_band_elements":
+                raise
+            # a default or preset band whose half would be coarser than the rim size: the next
+            # coarser mesh is the band-free draft one
+            value = 0.0
+            coarse = dataclasses.replace(config, mesh=dataclasses.replace(
+                m, fidelity="custom", rim_band_elements=0.0, rim_band_core=0.0))
     except ConfigError as exc:
         raise ConfigError("--error-estimate", f"the coarser level (mesh.{key} = {value:g}) is not a "
                           f"valid mesh ({exc}); refine mesh.{key} first") from None

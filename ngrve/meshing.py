@@ -1,17 +1,11 @@
 """From a :class:`~ngrve.config.Config` to a meshed geometry with its statistics.
 
-Element size at the rim (lattice) or in the contact zone (probe): h = pillar_radius /
-elements_per_radius, or h = l / elements_in_cohesive_zone with the cohesive-zone length
-l = E* w / sigma^2 (SPEC "Mesh measure"). The probe's refined contact zone has the radius
-``mesh.contact_radius`` or, if that is 0, 1.25 max(a_Hertz, a_JKR0) capped at 0.8 x the grip
-radius, with the Hertz radius a = sqrt(R d) at the indentation d (or d = (3 F / (4 E* R^1/2))^(2/3)
-at the preload F) and the JKR zero-load radius a0 = (9 pi w R^2 / (2 E*))^(1/3) (formulas of
-:mod:`ngrve.reference`), and the grip radius sqrt(H (2 R - H)) of the cap of height H
-(:func:`geometry.probe.grip_radius`). On pillars (``geometry.surface = "pillars"``) the zone is
-1.25 a_Hertz + pitch / 2 (capped alike; the smooth JKR radius does not apply), and what is
-refined in it are the rims of the pillars it reaches (:func:`probe_rings`): on the 7-pillar
-probe (R = 5.28 mm, 8.4e-4 N, 5 el/r) a zone of 0.5 mm left the second ring of pillars, bonded
-over 43% of its tops at the preload, unrefined.
+The sizes come from :mod:`ngrve.sizing` (the rim size h, the rim band, the probe's contact zone,
+the presets and per-model defaults); this module builds the geometry with them and meshes it.
+On pillars (``geometry.surface = "pillars"``) what is refined in the probe's contact zone are the
+rims of the pillars it reaches (:func:`probe_rings`): on the 7-pillar probe (R = 5.28 mm,
+8.4e-4 N, 5 el/r) a zone of 0.5 mm left the second ring of pillars, bonded over 43% of its tops
+at the preload, unrefined.
 """
 
 from __future__ import annotations
@@ -23,14 +17,14 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry.cells import CellGeometry, RimBand, lattice_cell, rim_rings
+from geometry.cells import CellGeometry, lattice_cell, rim_rings
 from geometry.images import hexagon_vertices, image_translations, wedge_images
 from geometry.lattice import PillarSector, PlaneCell, placement_sector, sector_centres
 from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
-from geometry.probe import PillarRings, ProbeGeometry, grip_radius, probe
+from geometry.probe import PillarRings, ProbeGeometry, probe
 from geometry.stats import MeshStatistics, mesh_statistics, pillared_statistics
 
-from . import reference
+from . import sizing
 from .config import Config
 from .errors import ConfigError
 
@@ -48,49 +42,25 @@ class MeshedModel:
     build_seconds: float  # wall time of geometry + meshing + curving
 
 
-def auto_contact_radius(config: Config) -> float:
-    """Radius of the probe's refined contact zone (mm); see the module docstring."""
-    g = config.geometry
-    R, E_star = g.probe_radius, config.E_star
-    a_hertz = config.probe_contact_radius()
-    if g.surface == "pillars":
-        a = 1.25 * a_hertz + 0.5 * g.pitch
-    else:
-        a = 1.25 * max(a_hertz, reference.jkr_zero_load_radius(config.cohesive.work, R, E_star))
-    return min(a, 0.8 * grip_radius(R, g.probe_height))
-
-
-def contact_zone_radius(config: Config) -> float:
-    """Radius (mm) of the probe's refined contact zone: ``mesh.contact_radius``, or if that is
-    0 :func:`auto_contact_radius`."""
-    return config.mesh.contact_radius or auto_contact_radius(config)
-
-
 def probe_rings(config: Config, h: float, rho: float) -> PillarRings:
     """The pillar rims a probe on pillars refines: every pillar whose collar (or band) meets the
     contact zone of radius ``rho`` within the sector, cut as the lattice cells cut theirs
     (:func:`geometry.cells.rim_rings`); the contact zone between them of size max(h, pitch / 4)."""
     g = config.geometry
-    cuts, sizes = rim_rings("wedge", g.pillar_radius, g.pitch, h, rim_band(config))
+    cuts, sizes = rim_rings("wedge", g.pillar_radius, g.pitch, h, sizing.rim_band(config))
     centres = tuple(c for c in sector_centres(g.pitch, g.probe_placement, rho, cuts[-1])
                     if math.hypot(*c) - cuts[-1] < rho)
     return PillarRings(centres, tuple(cuts), tuple(sizes), max(h, g.pitch / 4))
 
 
-def rim_band(config: Config) -> RimBand | None:
-    """The rim band of ``config`` (:meth:`~ngrve.config.MeshConfig.rim_band`), or None."""
-    band = config.mesh.rim_band(config.geometry, config.material, config.cohesive)
-    return RimBand(*band) if band else None
-
-
 def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
     """The OCC geometry of ``config`` (not yet meshed)."""
     g, m = config.geometry, config.mesh
-    h = m.rim_size(g, config.material, config.cohesive)
+    h = sizing.rim_size(config)
     if g.model == "lattice":
         return lattice_cell(g.cell, g.pillar_radius, g.pitch, g.substrate_thickness, h,
-                            max_size=m.max_size, grading=m.grading, band=rim_band(config))
-    rho = contact_zone_radius(config)
+                            max_size=m.max_size, grading=m.grading, band=sizing.rim_band(config))
+    rho = sizing.contact_zone_radius(config)
     if g.probe_symmetry == "sector":
         rings = probe_rings(config, h, rho) if g.surface == "pillars" else None
         return probe("sector", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
@@ -106,8 +76,8 @@ def _wedge_images(config: Config):
     if g.model != "lattice" or g.cell == "axisym":
         raise ConfigError("mesh.build", f"'wedge_images' needs a lattice wedge, triangle or periodic "
                           f"cell, not {g.model if g.model != 'lattice' else g.cell!r} (allowed: netgen)")
-    h = m.rim_size(g, config.material, config.cohesive)
-    band = rim_band(config)
+    h = sizing.rim_size(config)
+    band = sizing.rim_band(config)
     wedge = lattice_cell("wedge", g.pillar_radius, g.pitch, g.substrate_thickness, h,
                          max_size=m.max_size, grading=m.grading, band=band)
     wedge_mesh = ng.Mesh(wedge.generate_mesh())
@@ -136,8 +106,8 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
         mesh = ng.Mesh(geometry.generate_mesh())
         mesh.Curve(curve_order or config.mesh.order)
     seconds = time.perf_counter() - start
-    h = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
-    band = rim_band(config)
+    h = sizing.rim_size(config)
+    band = sizing.rim_band(config)
     if band is not None:
         h = band.size  # the element size at the rim is the band's
     if isinstance(geometry, ProbeGeometry) and geometry.rings is not None:

@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import sizing
 from .config import Config
 from .errors import NgrveError
 from .io.history import HistoryWriter, part_path
@@ -151,6 +152,9 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
 def _run(config: Config, path: str, callback, command_line, resume=None) -> Simulation:
     start = time.perf_counter()
     writer = None
+    accuracy, known = sizing.accuracy(config)
+    if not known:
+        log.warning(accuracy)
     try:
         with task_manager(config.solver.threads):
             model = build_mesh(config)
@@ -174,10 +178,10 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                     snapshots.on_accept(rec, st)
 
             protocol = Protocol(problem, on_step, state=state, history=records, on_accept=on_accept)
-            if writer:  # linear_solves: what solver.linear = "auto" chose (provenance)
+            if writer:  # provenance: what solver.linear = "auto" chose, the mesh's measured error
                 writer.set_attributes(dofs=problem.field.ndof,
                                       interface_rule_order=problem.interface.history.rule_order,
-                                      linear_solves=protocol.solver.method)
+                                      linear_solves=protocol.solver.method, mesh_error=accuracy)
             if resume is not None:
                 prepare(protocol, writer)
             setup = time.perf_counter() - start

@@ -15,6 +15,7 @@ from ngrve.config import (
     MeshConfig,
     load_config,
 )
+from ngrve import sizing
 from ngrve.errors import ConfigError, NgrveError
 
 
@@ -121,20 +122,20 @@ def test_presets_match_the_spec_table(
 
 def test_rim_size_from_elements_per_radius() -> None:
     config = Config.from_dict({"mesh": {"elements_per_radius": 7}})
-    size = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
+    size = sizing.rim_size(config)
     assert size == pytest.approx(0.070 / 7)
 
 
 def test_rim_size_from_elements_in_cohesive_zone_wins() -> None:
     config = Config.from_dict({"mesh": {"elements_per_radius": 7, "elements_in_cohesive_zone": 3}})
-    size = config.mesh.rim_size(config.geometry, config.material, config.cohesive)
+    size = sizing.rim_size(config)
     assert size == pytest.approx(4 * 0.005 * 3.0e-4 / 0.026**2 / 3)
     assert_close_to_printed(3 * size, "0.0089")
 
 
 def test_rim_size_for_the_probe_model() -> None:
     geometry = GeometryConfig(model="probe")
-    size = MeshConfig(elements_per_radius=5).rim_size(geometry, MaterialConfig(), CohesiveConfig())
+    size = sizing.rim_size(Config(geometry=geometry, mesh=MeshConfig(elements_per_radius=5)))
     assert size == pytest.approx(geometry.pillar_radius / 5)
 
 
@@ -529,7 +530,7 @@ def test_rim_band_core_sizes():
     def band(fillet, core):
         c = load_config(None, ["geometry.cell=axisym", f"geometry.rim_fillet={fillet}",
                                "mesh.rim_band_elements=4", f"mesh.rim_band_core={core}"])
-        return c.mesh.rim_band(c.geometry, c.material, c.cohesive)
+        return dataclasses.astuple(sizing.rim_band(c))
     l = 0.020 * 3.0e-4 / 0.026**2  # E* w / sigma^2, mm
     inner, outer, size, core, coarse = band(0.0005, 3.0)
     assert (inner, outer) == pytest.approx((3 * l, 6 * l), rel=1e-3)

@@ -43,3 +43,19 @@ def test_fewer_than_three_levels_of_one_ratio():
     e = richardson([(1, 0.19), (2, 0.186)])
     assert e.monotone is None and e.reference == 0.186 and math.isnan(e.error)
     assert richardson([(1, 0.19), (2, 0.186), (3, 0.1855)]).monotone is None
+
+
+def test_the_coarser_level_of_a_default_band_is_the_draft_mesh():
+    """The default meshes' standard band (n = 2) halved would be coarser than r / 10 where its
+    size is l / 2 (a sharp rim) or its core's rest is (a 3.5 um fillet): the coarser level is
+    the band-free draft mesh; the axisymmetric cell's 7 um band halves to n = 1 as before; a
+    user's own band of n = 1 is still refused (test_cli)."""
+    from ngrve.config import load_config
+    from ngrve.estimate import coarser
+
+    for sets in (["geometry.cell=axisym", "geometry.rim_fillet=0"], ["geometry.rim_fillet=0.0035"]):
+        coarse, key = coarser(load_config(None, sets))
+        assert key == "mesh.rim_band_elements"
+        assert (coarse.mesh.fidelity, coarse.mesh.rim_band_elements, coarse.mesh.rim_band_core) == ("custom", 0, 0)
+    coarse, _ = coarser(load_config(None, ["geometry.cell=axisym"]))
+    assert coarse.mesh.rim_band_elements == 1

@@ -168,7 +168,8 @@ def test_axisym_pull_off_does_not_depend_on_the_grip_step():
     meshes): the nominal axisymmetric pull-off at 10 el/r with grip steps of at most 0.5 um
     is that of 2 um steps within 0.1% (measured +0.03%; with the rule of order 4 the
     detachment was serrated point by point and the finer steps gave +0.61%)."""
-    coarse, fine = (_run("geometry.cell=axisym", "solver.compile=none", f"loading.max_step={h}")
+    coarse, fine = (_run("geometry.cell=axisym", "mesh.elements_per_radius=10", "solver.compile=none",
+                         f"loading.max_step={h}")
                     .result for h in (0.002, 0.0005))
     assert coarse.completed and fine.completed
     assert fine.pull_off_force == pytest.approx(coarse.pull_off_force, rel=1e-3)

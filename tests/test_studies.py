@@ -548,3 +548,18 @@ def test_scaling_fast():
     assert row["back_substitution"] < row["factor"]
     assert row["krylov"] is not None and 0 < row["krylov_iterations"] <= 60
     assert (STUDIES / "out" / "scaling.png").stat().st_size > 10_000
+
+
+def test_defaults_fast():
+    """README "Default meshes": the axisymmetric cell at its default mesh (mesh.fidelity =
+    "auto", the standard band) with the 7 and 3.5 um fillets, each an `ngrve run` process
+    (about 20 s): within 1% of the converged reference plus its bar (measured -0.05% and
+    -0.79%), the stored row's pull-off to 0.05% (the threads change the round-off), the history's
+    ``mesh_error`` attribute the row's error, and no warning."""
+    rows = _load("defaults").main(["--fast"])["rows"]
+    assert [r["name"] for r in rows] == ["axisym", "axisym-3.5"]
+    for r in rows:
+        assert r["reason"] == "separated", r
+        assert abs(r["error"]) < 0.01, r
+        assert abs(r["change_from_stored"]) < 5e-4, r
+        assert r["mesh_error_attribute"].startswith("mesh error ") and not r["warned"], r

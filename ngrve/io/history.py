@@ -6,7 +6,9 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   ``h5py_version``; ``git_commit`` of the ngrve source tree ("" if not a checkout); ``host``;
   ``command_line``; ``created`` (ISO 8601, UTC); ``config_toml`` (the resolved config);
   ``complete`` (0 while running or after a crash, 1 once the run returned); ``resumed`` (how
-  many times the run was resumed); ``force_unit_of`` ("pillar" or "probe").
+  many times the run was resumed); ``force_unit_of`` ("pillar" or "probe"); ``mesh_error``
+  (the measured error of this model's mesh against its converged answer, README "Default
+  meshes", or the warning that it is not known: :func:`ngrve.sizing.accuracy`).
 - ``history/``: one row per converged step, one dataset per :class:`~ngrve.solve.protocol.StepRecord`
   field (``displacement`` in mm, ``force`` in N per pillar or per probe, energies in N mm, ...),
   all attached to the dimension scale ``history/step``, so that

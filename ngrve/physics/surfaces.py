@@ -141,7 +141,7 @@ GAP_REACH = 2.0
 
 def probe_centres(config) -> tuple[tuple[float, float], ...]:
     """The pillar centres the gap of a probe on pillars searches (see the module doc)."""
-    from ngrve.meshing import contact_zone_radius
+    from ngrve.sizing import contact_zone_radius
 
     g = config.geometry
     radius = contact_zone_radius(config) + GAP_REACH * g.pitch

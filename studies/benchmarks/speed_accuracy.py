@@ -36,9 +36,10 @@ import pathlib
 import time
 
 from ngrve import estimate as mesh_estimate
-from ngrve.config import FIDELITY_BAND_WIDTH, FIDELITY_BANDS, load_config
+from ngrve.config import load_config
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
+from ngrve.sizing import FIDELITY_BAND_WIDTH, FIDELITY_BANDS
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 WEDGE_LEVELS = (4, 5, 6, round(5 * math.sqrt(2), 3), 8, 10)
@@ -61,7 +62,7 @@ def fidelity_reference(cell: str) -> tuple[float, float]:
 
 def preset_of(config) -> str:
     """The mesh.fidelity preset whose mesh ``config`` has, or "" (the presets' one home is
-    :mod:`ngrve.config`)."""
+    :mod:`ngrve.sizing`)."""
     for name in FIDELITY_BANDS:
         preset = load_config(None, [f"geometry.cell={config.geometry.cell}", f"mesh.fidelity={name}"]).mesh
         if dataclasses.replace(preset, fidelity="custom") == config.mesh:

@@ -30,6 +30,7 @@ import time
 from ngrve.config import load_config
 from ngrve.estimate import richardson
 from ngrve.simulate import simulate
+from ngrve.sizing import rim_band
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "data" / "references.json"
@@ -82,8 +83,7 @@ def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0, cell: 
     tag = f"-core{core:g}" if core > 0 else ""
     sim = simulate(config, str(folder / f"fillet{1e3 * fillet:g}um-n{n:g}{tag}.h5"))
     r = sim.result
-    return {"fillet": fillet, "n": n, "band_size": config.mesh.rim_band(
-                config.geometry, config.material, config.cohesive)[2],
+    return {"fillet": fillet, "n": n, "band_size": rim_band(config).size,
             "pull_off_force": r.pull_off_force, "finished": r.completed, "reason": r.reason,
             "dofs": sim.dofs, "steps": r.steps, "newton": r.newton_iterations,
             "wall": time.perf_counter() - t0}
