@@ -43,7 +43,9 @@ Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attrib
   A snapshot counts once its attribute ``written`` is 1.
 
 The file is written as ``FILE.part`` and renamed to ``FILE`` when the run returns, so an existing
-``FILE`` is always a finished run; a ``.part`` file is a running, killed or failed one. HDF5 is
+``FILE`` is always a finished run; a ``.part`` file is a running, killed or failed one. The
+``.part`` file itself appears only once its layout is written (it is made as ``FILE.part.new``):
+a kill in HDF5's first writes leaves at most that, never an unreadable ``.part``. HDF5 is
 flushed after every row; a process killed at any moment leaves the rows completed before.
 """
 
@@ -167,11 +169,17 @@ class HistoryWriter:
                 self.file = h5py.File(self.part, "r+")
                 self.file.attrs["resumed"] = int(self.file.attrs.get("resumed", 0)) + 1
                 self.file.attrs["complete"] = 0
+                self.file.flush()
             else:
+                # made under a name of its own and renamed once its layout is on disk: a kill
+                # while HDF5 writes its first blocks leaves no unreadable FILE.part behind
+                fresh = self.part + ".new"
                 Path(self.part).unlink(missing_ok=True)
-                self.file = h5py.File(self.part, "w")
+                Path(fresh).unlink(missing_ok=True)
+                self.file = h5py.File(fresh, "w")
                 self._create(config, mesh, command_line)
-            self.file.flush()
+                self.file.flush()
+                os.replace(fresh, self.part)
         except OSError as exc:
             self.close()
             raise ConfigError("output.file", f"cannot write {self.part!r}: {_why(exc)}") from None
