@@ -38,6 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also write the mesh: .vtu (ParaView) or .vol / .vol.gz (Netgen)")
     p_mesh.add_argument("--show-config", action="store_true", help="print the resolved config")
 
+    p_config = sub.add_parser("config", help="print the resolved config as TOML, every key with "
+                              "its unit and allowed range: a file to start from")
+    _add_config_args(p_config)
+
     p_run = sub.add_parser("run", help="run one compress-retract simulation")
     _add_config_args(p_run)
     p_run.add_argument("-o", "--output", metavar="OUT.h5", help="history file (overrides output.file)")
@@ -132,6 +136,13 @@ def _band_rows(config) -> list[tuple[str, str]]:
         return [("rim band", f"none{preset}")] if preset else []
     return [("rim band", f"{band.size * 1e3:.3g} um elements from {band.inner * 1e3:.3g} um inside "
                          f"to {band.outer * 1e3:.3g} um outside the rim{preset}")]
+
+
+def cmd_config(args, out=sys.stdout) -> int:
+    """``ngrve config [CONFIG] [--set ...]``: the resolved config, ranges as comments (the keys'
+    meanings: ``python -c "import ngrve.config; help(ngrve.config)"``)."""
+    print(_load(args).to_toml(ranges=True), end="", file=out)
+    return 0
 
 
 def cmd_mesh(args, out=sys.stdout) -> int:
@@ -384,7 +395,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        commands = {"mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "info": cmd_info,
+        commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "info": cmd_info,
                     "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale}
         return commands[args.command](args)
     except ConfigError as exc:

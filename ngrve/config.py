@@ -852,15 +852,27 @@ class Config:
     def to_dict(self) -> dict[str, dict[str, Scalar]]:
         return asdict(self)
 
-    def to_toml(self) -> str:
-        """The resolved config, every key, one table per concern, units as comments."""
-        units = {
-            section._key(spec.name): spec.metadata["bounds"].unit
-            for section in _SECTIONS.values()
-            for spec in fields(section)
-            if "bounds" in spec.metadata
-        }
-        return _dump_toml(self.to_dict(), units)
+    def to_toml(self, ranges: bool = False) -> str:
+        """The resolved config, every key, one table per concern, units as comments; with
+        ``ranges`` each key's allowed range with its unit (``> 0 mm``) or its choices instead
+        (``ngrve config``: a file to start from)."""
+        comments = {}
+        for section in _SECTIONS.values():
+            for spec in fields(section):
+                key = section._key(spec.name)
+                if "bounds" in spec.metadata:
+                    bounds = spec.metadata["bounds"]
+                    comments[key] = str(bounds) if ranges else bounds.unit
+                elif ranges and get_origin(spec.type) is Literal:
+                    comments[key] = "one of " + ", ".join(f'"{c}"' for c in get_args(spec.type))
+        set_by_fidelity = set()
+        if ranges and self.mesh.fidelity != "custom":
+            # a file to edit: the keys the preset sets stay comments, so that a changed cell or
+            # rim gets its own preset (an uncommented key makes the mesh "custom")
+            set_by_fidelity = {f"mesh.{k}" for k in sizing.PRESET_KEYS}
+            for key in set_by_fidelity:
+                comments[key] += f"; set by mesh.fidelity = \"{self.mesh.fidelity}\""
+        return _dump_toml(self.to_dict(), comments, set_by_fidelity)
 
     def as_flat(self) -> dict[str, Scalar]:
         """Values by dotted key, e.g. ``{"geometry.cell": "wedge", ...}`` (a table's values, e.g.
@@ -994,15 +1006,17 @@ def _toml_value(value: Scalar | Sequence[Scalar]) -> str:
 
 
 def _dump_toml(
-    tables: Mapping[str, Mapping[str, Scalar | Sequence[Scalar]]], comments: Mapping[str, str]
+    tables: Mapping[str, Mapping[str, Scalar | Sequence[Scalar]]], comments: Mapping[str, str],
+    commented: set[str] = frozenset(),
 ) -> str:
-    """TOML text of tables of scalars (and lists of scalars); ``comments`` by dotted key."""
+    """TOML text of tables of scalars (and lists of scalars); ``comments`` by dotted key; the
+    ``commented`` keys as comment lines."""
     blocks = []
     for name, table in tables.items():
         lines = [f"[{_toml_key(name)}]"]
         for key, value in table.items():
             comment = comments.get(f"{name}.{key}")
-            line = f"{_toml_key(key)} = {_toml_value(value)}"
+            line = ("# " if f"{name}.{key}" in commented else "") + f"{_toml_key(key)} = {_toml_value(value)}"
             lines.append(f"{line}  # {comment}" if comment else line)
         blocks.append("\n".join(lines) + "\n")
     return "\n".join(blocks)

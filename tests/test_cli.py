@@ -104,3 +104,24 @@ def test_error_estimate_runs_the_coarser_level(tmp_path):
     assert s["mesh_error_estimate"] == abs(fine.pull_off_force - coarse.pull_off_force)
     assert s["mesh_error_estimate_level"] == "mesh.elements_per_radius"
     assert 0 < s["mesh_error_estimate"] < 0.1 * fine.pull_off_force
+
+
+def test_config_prints_a_file_to_start_from(tmp_path):
+    """`ngrve config` prints every key with its unit and range (or choices); the file loads
+    back to the same config; the keys mesh.fidelity sets are comments, so that an edited cell
+    gets its own default mesh."""
+    from ngrve.config import load_config
+
+    result = ngrve("config", "--set", "geometry.cell=axisym")
+    assert result.returncode == 0, result.stderr
+    text = result.stdout
+    assert "pillar_radius = 0.07  # > 0 mm" in text
+    assert 'cell = "axisym"  # one of "wedge", "triangle", "periodic", "axisym"' in text
+    assert '# rim_band_elements = 2.0  # >= 0; set by mesh.fidelity = "auto"' in text
+    path = tmp_path / "my.toml"
+    path.write_text(text)
+    assert load_config(path) == load_config(None, ["geometry.cell=axisym"])
+    path.write_text(text.replace('cell = "axisym"', 'cell = "wedge"'))
+    assert load_config(path) == load_config(None, [])
+    bad = ngrve("config", "--set", "geometry.pillar_radius=-1")
+    assert bad.returncode == 2 and "geometry.pillar_radius" in bad.stderr
