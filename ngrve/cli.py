@@ -395,8 +395,8 @@ def main(argv=None) -> int:
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "info": cmd_info,
-                    "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale}
+        commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep,
+                    "info": cmd_info, "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale}
         return commands[args.command](args)
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)

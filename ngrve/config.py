@@ -681,10 +681,9 @@ class MeshConfig(_Section):
         """The section from a raw TOML table; a table that gives any of the keys a preset sets
         (:data:`ngrve.sizing.PRESET_KEYS`) without a ``fidelity`` is ``"custom"``: the mesh as
         given."""
-        _check_keys(cls, table)
         if "fidelity" not in table and any(k in table for k in sizing.PRESET_KEYS):
             table = {**table, "fidelity": "custom"}
-        return cls(**table)
+        return super().from_table(table)
 
 
 @dataclass(frozen=True)

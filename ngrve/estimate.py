@@ -51,19 +51,15 @@ def coarser(config: Config) -> tuple[Config, str]:
     else:
         key, value = "elements_per_radius", m.elements_per_radius / 2
     try:
-        try:
-            coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, fidelity="custom", **{key: value}))
-        except ConfigError:
-            if m.fidelity == "custom" or key != "rim_band_elements":
-                raise
-            # a default or preset band whose half would be coarser than the rim size: the next
-            # coarser mesh is the band-free draft one
-            value = 0.0
-            coarse = dataclasses.replace(config, mesh=dataclasses.replace(
-                m, fidelity="custom", rim_band_elements=0.0, rim_band_core=0.0))
+        coarse = dataclasses.replace(config, mesh=dataclasses.replace(m, fidelity="custom", **{key: value}))
     except ConfigError as exc:
-        raise ConfigError("--error-estimate", f"the coarser level (mesh.{key} = {value:g}) is not a "
-                          f"valid mesh ({exc}); refine mesh.{key} first") from None
+        if m.fidelity == "custom" or key != "rim_band_elements":
+            raise ConfigError("--error-estimate", f"the coarser level (mesh.{key} = {value:g}) is "
+                              f"not a valid mesh ({exc}); refine mesh.{key} first") from None
+        # a default or preset band whose half would be coarser than the rim size: the next
+        # coarser mesh is the band-free draft one (valid wherever the band's mesh is)
+        coarse = dataclasses.replace(config, mesh=dataclasses.replace(
+            m, fidelity="custom", rim_band_elements=0.0, rim_band_core=0.0))
     return coarse, f"mesh.{key}"
 
 

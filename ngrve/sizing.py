@@ -18,7 +18,7 @@ Configs hold values (:class:`ngrve.config.MeshConfig`); this module turns them i
   within 1% of the converged answer for the model and rim (:func:`auto_mesh`; the table is
   :data:`MEASURED`, README "Default meshes");
 - **the measured rows** and the one-line warning for a run whose settings lie outside all of them
-  (:func:`unmeasured`).
+  (:func:`accuracy`).
 
 The Netgen side, the ``maxh`` that makes the measured element size land on a requested h, is
 geometry's (:mod:`geometry.sizing`), and so are the collar widths around the rim (2 h, 4 h on the
@@ -41,10 +41,10 @@ from .errors import ConfigError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FIDELITY_BANDS", "FIDELITY_BAND_WIDTH", "MEASURED", "PRESET_KEYS", "MeasuredRow",
-           "accuracy", "auto_mesh", "cohesive_length", "contact_zone_radius", "auto_contact_radius",
-           "measured_row", "model_name", "preset_mesh", "resolve_mesh", "rim_band", "rim_size",
-           "unmeasured"]
+__all__ = ["FIDELITY_BANDS", "FIDELITY_BAND_WIDTH", "MEASURED", "MODEL_KEYS", "PRESET_KEYS",
+           "MeasuredRow", "accuracy", "auto_mesh", "cohesive_length", "contact_zone_radius",
+           "auto_contact_radius", "measured_row", "model_name", "preset_mesh", "resolve_mesh",
+           "rim_band", "rim_size", "row_settings"]
 
 # mesh.fidelity: the rim band of each preset, (elements in min(fillet, l) on the axisymmetric
 # cell, on the 3D cells), from 0.75 l inside the rim to 1.5 l outside, 10 elements along the
@@ -129,12 +129,9 @@ def preset_mesh(config, fidelity: str) -> dict[str, float]:
     n = axisym if config.geometry.cell == "axisym" else solid
     keys = {"elements_per_radius": 10.0, "elements_in_cohesive_zone": 0.0,
             "rim_band_elements": float(n), "rim_band_core": 0.0}
-    h = config.geometry.pillar_radius / 10.0
-    if n > 0 and band_size(config, n) >= h:
+    if n > 0 and band_size(config, n) >= config.geometry.pillar_radius / 10.0:
         # a long cohesive zone (czm1, czm2, small strengths): the rim size h = r / 10 is
         # already finer than the band would be, so the preset builds no band
-        log.info("mesh.fidelity = %r: the band element %.4g mm would not be finer than the rim "
-                 "size %.4g mm; no rim band", fidelity, band_size(config, n), h)
         keys["rim_band_elements"] = 0.0
     if keys["rim_band_elements"] > 0:
         keys["rim_band_inner"], keys["rim_band_outer"] = FIDELITY_BAND_WIDTH
@@ -177,6 +174,21 @@ def auto_mesh(config) -> tuple[str, dict[str, float]]:
 RIM_BAND_CORE: Final[float] = 3.0
 
 
+def _with_defaults(keys: dict[str, float], mesh) -> dict[str, float]:
+    """All :data:`PRESET_KEYS`: those of ``keys``, the rest at the defaults of ``mesh``'s class."""
+    defaults = type(mesh)()
+    return {k: keys.get(k, getattr(defaults, k)) for k in PRESET_KEYS}
+
+
+def _log_no_band(config, name: str, keys: dict[str, float]) -> None:
+    """Say so where a preset's band was dropped (:func:`preset_mesh`)."""
+    n = FIDELITY_BANDS.get(name.removesuffix("-core"), (0, 0))[config.geometry.cell != "axisym"]
+    if n > 0 and keys["rim_band_elements"] == 0:
+        log.info("mesh.fidelity = %r (%s): the band element %.4g mm would not be finer than the "
+                 "rim size %.4g mm; no rim band", config.mesh.fidelity, name, band_size(config, n),
+                 config.geometry.pillar_radius / 10.0)
+
+
 def resolve_mesh(config):
     """The mesh section of ``config`` with the keys of its ``fidelity``: a named preset or
     ``"auto"`` sets :data:`PRESET_KEYS`. With a named preset a key left at its default takes the
@@ -188,10 +200,11 @@ def resolve_mesh(config):
         return m
     defaults = type(m)()
     if m.fidelity == "auto":
-        _, keys = auto_mesh(config)
-        keys = {name: keys.get(name, getattr(defaults, name)) for name in PRESET_KEYS}
+        name, keys = auto_mesh(config)
+        keys = _with_defaults(keys, m)
         if any(getattr(m, k) not in (v, getattr(defaults, k)) for k, v in keys.items()):
             return dataclasses.replace(m, fidelity="custom")
+        _log_no_band(config, name, keys)
         return dataclasses.replace(m, **keys)
     if config.geometry.model != "lattice":
         raise ConfigError("mesh.fidelity", f"{m.fidelity!r} is measured on the lattice cells "
@@ -202,6 +215,7 @@ def resolve_mesh(config):
         if given != value and given != getattr(defaults, name):
             raise ConfigError(f"mesh.{name}", f"conflicts with mesh.fidelity = {m.fidelity!r} "
                               f"({value:g}); set mesh.fidelity = \"custom\" to give your own mesh")
+    _log_no_band(config, m.fidelity, keys)
     return dataclasses.replace(m, **keys)
 
 
@@ -218,6 +232,15 @@ def unresolved(mesh: dict[str, Any]) -> dict[str, Any]:
 
 # ---------------------------------------------------------------------------------------------
 # the measured rows (README "Default meshes")
+
+# the --set keys that reach each model of :func:`model_name` (its mesh left to "auto")
+MODEL_KEYS: Final[dict[str, tuple[str, ...]]] = {
+    "wedge": ("geometry.cell=wedge",), "triangle": ("geometry.cell=triangle",),
+    "periodic": ("geometry.cell=periodic",), "axisym": ("geometry.cell=axisym",),
+    "probe-axisym": ("geometry.model=probe",),
+    "probe-quarter": ("geometry.model=probe", "geometry.probe_symmetry=quarter"),
+    "probe-sector": ("geometry.model=probe", "geometry.probe_symmetry=sector",
+                     "geometry.surface=pillars")}
 
 @dataclass(frozen=True)
 class MeasuredRow:
@@ -311,26 +334,32 @@ MEASURED: Final[tuple[MeasuredRow, ...]] = (
 )
 
 
+def row_settings(row: MeasuredRow) -> list[str]:
+    """The --set keys that reach ``row``'s model and rim (the mesh left to "auto")."""
+    rim = [f"geometry.rim_fillet={row.rim_fillet}"] if row.rim_fillet is not None else []
+    return list(MODEL_KEYS[row.model]) + rim
+
+
 def _signature(config) -> str:
     """The name of ``config``'s mesh: its preset (or automatic) name where its keys are a
     preset's, else ``"custom"``."""
     m = config.mesh
     current = {k: getattr(m, k) for k in PRESET_KEYS}
-    defaults = type(m)()
     if config.geometry.model == "lattice":
         for name in FIDELITY_BANDS:
-            keys = {k: preset_mesh(config, name).get(k, getattr(defaults, k)) for k in PRESET_KEYS}
-            if keys == current:
+            if _with_defaults(preset_mesh(config, name), m) == current:
                 return name
     name, keys = auto_mesh(config)
-    keys = {k: keys.get(k, getattr(defaults, k)) for k in PRESET_KEYS}
-    if keys == current:
+    if _with_defaults(keys, m) == current:
         return name
-    if config.geometry.model == "probe":
-        n = m.elements_in_cohesive_zone
-        if all(current[k] == getattr(defaults, k) for k in PRESET_KEYS[2:]):
-            # the probes' families: n elements in the cohesive length, or r / 10
-            return f"l/{n:g}" if n > 0 else "r/10" if current == {k: getattr(defaults, k) for k in PRESET_KEYS} else "custom"
+    if config.geometry.model == "probe" and current == _with_defaults(
+            {"elements_per_radius": m.elements_per_radius,
+             "elements_in_cohesive_zone": m.elements_in_cohesive_zone}, m):
+        # no band: the probes' families, n elements in the cohesive length, or r / 10
+        if m.elements_in_cohesive_zone > 0:
+            return f"l/{m.elements_in_cohesive_zone:g}"
+        if m.elements_per_radius == 10:
+            return "r/10"
     return "custom"
 
 
@@ -367,7 +396,7 @@ def measured_row(config) -> MeasuredRow | str:
     if outside:
         return outside
     model = model_name(config)
-    fillet = config.geometry.rim_fillet if model != "probe-axisym" and model != "probe-quarter" else None
+    fillet = None if model in ("probe-axisym", "probe-quarter") else config.geometry.rim_fillet
     mesh = _signature(config)
     for row in MEASURED:
         if row.model == model and row.mesh == mesh and (
@@ -392,9 +421,3 @@ def accuracy(config) -> tuple[str, bool]:
     bar = f" +- {100 * row.reference_bar / row.reference:.2g}%" if row.reference_bar else ""
     return (f"mesh error {100 * row.error:+.2f}%{bar} for {what}: {row.pull_off:.5f} against the "
             f"converged {row.reference:.5f} mN (README \"Default meshes\")", True)
-
-
-def unmeasured(config) -> str | None:
-    """The warning of :func:`accuracy` for a run whose mesh error is not known, else None."""
-    text, known = accuracy(config)
-    return None if known else text

@@ -144,18 +144,8 @@ def test_measured_rows_agree_with_the_stored_record():
         assert (entry["pull_off"], entry["dofs"], entry["reference"]) == (row.pull_off, row.dofs, row.reference)
 
 
-def _row_settings(row) -> list[str]:
-    model = {"wedge": ["geometry.cell=wedge"], "triangle": ["geometry.cell=triangle"],
-             "periodic": ["geometry.cell=periodic"], "axisym": ["geometry.cell=axisym"],
-             "probe-axisym": ["geometry.model=probe"],
-             "probe-quarter": ["geometry.model=probe", "geometry.probe_symmetry=quarter"],
-             "probe-sector": ["geometry.model=probe", "geometry.probe_symmetry=sector",
-                              "geometry.surface=pillars"]}[row.model]
-    return model + ([f"geometry.rim_fillet={row.rim_fillet}"] if row.rim_fillet is not None else [])
-
-
 DEFAULT_ROWS = [r for r in sizing.MEASURED
-                if sizing.auto_mesh(load_config(None, _row_settings(r)))[0] == r.mesh]
+                if sizing.auto_mesh(load_config(None, sizing.row_settings(r)))[0] == r.mesh]
 
 
 def test_every_model_and_rim_has_its_default_row():
@@ -181,7 +171,7 @@ def test_the_default_mesh_of_each_row_is_within_one_percent(row):
 def test_every_default_row_is_found_by_its_config(row):
     """A run of the row's model and rim at its default mesh is inside that row (the warning
     reads it): a known error, or the row's reason it is not known."""
-    config = load_config(None, _row_settings(row))
+    config = load_config(None, sizing.row_settings(row))
     assert sizing.measured_row(config) == row
     text, known = sizing.accuracy(config)
     assert known == (row.error is not None) and "\n" not in text
@@ -195,6 +185,6 @@ def test_the_cheap_rows_are_measured_again(row):
     one to 0.05% (threads change the round-off), its DOFs the stored ones."""
     from ngrve.simulate import simulate
 
-    sim = simulate(load_config(None, _row_settings(row) + ["output.snapshot_every=0"]), output="")
+    sim = simulate(load_config(None, sizing.row_settings(row) + ["output.snapshot_every=0"]), output="")
     assert sim.dofs == row.dofs
     assert 1e3 * sim.result.pull_off_force == pytest.approx(row.pull_off, rel=5e-4)

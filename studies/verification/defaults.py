@@ -6,10 +6,10 @@ Runs each model a user reaches with one key (``geometry.cell``, ``geometry.model
 ``geometry.probe_symmetry``, ``geometry.surface``) and each rim fillet (7, 3.5, 2 um and sharp)
 at its default mesh (``mesh.fidelity = "auto"``, :func:`ngrve.sizing.auto_mesh`), in a new
 process each, with the default threads, and compares the pull-off with the converged reference
-stored in studies/data/references.json (``default_meshes``). The rows' stored figures are
-:data:`ngrve.sizing.MEASURED` (what the run-time warning reads); this script measures them
-again: pull-off, error against the reference, DOFs, wall time, and whether the run's figure
-agrees with the stored one.
+of its row. The rows' stored figures are :data:`ngrve.sizing.MEASURED` (what the run-time
+warning reads, recorded in studies/data/references.json, ``default_meshes``); this script
+measures them again: pull-off, error against the reference, DOFs, wall time, and whether the
+run's figure agrees with the stored one.
 
 ``--fast`` (CI): the axisymmetric cell at the 7 and 3.5 um fillets (about 20 s). ``--rows``: the
 rows by name (model, or model-fillet in um: ``axisym``, ``axisym-3.5``, ``wedge-2``,
@@ -28,13 +28,6 @@ import sys
 from ngrve import sizing
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
-REFERENCES = pathlib.Path(__file__).resolve().parents[1] / "data" / "references.json"
-MODEL_KEYS = {"wedge": ["geometry.cell=wedge"], "triangle": ["geometry.cell=triangle"],
-              "periodic": ["geometry.cell=periodic"], "axisym": ["geometry.cell=axisym"],
-              "probe-axisym": ["geometry.model=probe"],
-              "probe-quarter": ["geometry.model=probe", "geometry.probe_symmetry=quarter"],
-              "probe-sector": ["geometry.model=probe", "geometry.probe_symmetry=sector",
-                               "geometry.surface=pillars"]}
 CHEAP = ("axisym", "axisym-3.5", "axisym-2", "axisym-0", "wedge", "wedge-3.5", "wedge-2", "wedge-0",
          "probe-axisym")
 FAST = ("axisym", "axisym-3.5")
@@ -47,22 +40,12 @@ def row_name(row: sizing.MeasuredRow) -> str:
     return f"{row.model}-{1e3 * row.rim_fillet:g}"
 
 
-def row_settings(row: sizing.MeasuredRow) -> list[str]:
-    """The --set keys that reach ``row``'s model and rim (the mesh left to "auto")."""
-    rim = [f"geometry.rim_fillet={row.rim_fillet}"] if row.rim_fillet is not None else []
-    return MODEL_KEYS[row.model] + rim
-
-
 def default_rows() -> dict[str, sizing.MeasuredRow]:
     """The measured rows that are their model's default mesh, by name."""
     from ngrve.config import load_config
 
     return {row_name(r): r for r in sizing.MEASURED
-            if sizing.auto_mesh(load_config(None, row_settings(r)))[0] == r.mesh}
-
-
-def stored_references() -> dict:
-    return json.loads(REFERENCES.read_text())["default_meshes"]
+            if sizing.auto_mesh(load_config(None, sizing.row_settings(r)))[0] == r.mesh}
 
 
 def run_row(row: sizing.MeasuredRow, folder: pathlib.Path) -> dict:
@@ -71,7 +54,7 @@ def run_row(row: sizing.MeasuredRow, folder: pathlib.Path) -> dict:
 
     path = folder / f"{row_name(row)}.h5"
     command = [sys.executable, "-m", "ngrve", "run", "-o", str(path), "--set", "output.snapshot_every=0"]
-    for key in row_settings(row):
+    for key in sizing.row_settings(row):
         command += ["--set", key]
     done = subprocess.run(command, capture_output=True, text=True)
     h = open_history(path) if path.exists() else None
