@@ -27,6 +27,7 @@ from .errors import NgrveError
 from .io.history import HistoryWriter, part_path
 from .meshing import MeshedModel, build_mesh
 from .physics.adhesion import AdhesionProblem
+from .physics.tissue import TissueProbe
 from .solve.protocol import Protocol, ProtocolState, RunResult, StepRecord
 from .runtime import task_manager
 
@@ -49,8 +50,12 @@ class Simulation:
         g = self.config.geometry
         return self.result.pull_off_force / g.cell_area if g.model == "lattice" else None
 
+    figures: dict = dataclasses.field(default_factory=dict)  # _StateFigures
+
     def summary(self) -> dict:
         s = self.result.summary()
+        s["work_of_separation"] = work_of_separation(self.result.history)
+        s |= self.figures
         s["dofs"] = self.dofs
         s["wall_time_total"] = self.wall_seconds
         s["setup_time"] = self.setup_seconds
@@ -58,6 +63,46 @@ class Simulation:
             s["apparent_pull_off_stress"] = self.apparent_pull_off_stress
         s.pop("wall_time")
         return s
+
+
+class _StateFigures:
+    """The tissue's peak principal stretch and von Mises stress (:mod:`ngrve.physics.tissue`) and
+    the contact split at the end of compression (the preload) and at the peak pull-off; the
+    peak's state is kept at every new peak and evaluated once the run has ended."""
+
+    def __init__(self, problem: AdhesionProblem):
+        self.problem = problem
+        self.probe = TissueProbe(problem.field, problem.mu)
+        self.figures: dict[str, float] = {}
+        self.peak_arrays: dict | None = None
+
+    def on_accept(self, rec: StepRecord, st: ProtocolState) -> None:
+        if rec.phase == "compress" and st.phase == "retract":
+            self.at_preload(rec.contact_area)
+        if rec.force > 0 and rec.force >= st.peak_f:
+            self.peak_arrays = self.problem.checkpoint()
+
+    def at_preload(self, contact_area: float) -> None:
+        t = self.probe()
+        self.figures |= {"tissue_stretch_preload": t.stretch, "tissue_mises_preload": t.mises,
+                         "contact_area_preload": contact_area,
+                         "backing_contact_area_preload": self.problem.interface.backing_contact_area()}
+
+    def finish(self) -> dict[str, float]:
+        if self.peak_arrays is not None:
+            last = self.problem.checkpoint()
+            self.problem.load_checkpoint(self.peak_arrays)
+            t = self.probe()
+            self.problem.load_checkpoint(last)
+            self.figures |= {"tissue_stretch_peak": t.stretch, "tissue_mises_peak": t.mises}
+        return self.figures
+
+
+def work_of_separation(history: list[StepRecord]) -> float:
+    """Work of the tensile force over the retraction, int F dd where F > 0 (N mm per pillar /
+    per probe), by the trapezoidal rule over the accepted steps."""
+    rows = [(r.displacement, max(r.force, 0.0)) for r in history if r.phase == "retract"]
+    return float(sum(0.5 * (f0 + f1) * (d1 - d0) for (d0, f0), (d1, f1) in zip(rows, rows[1:])))
 
 
 class _Snapshots:
@@ -136,13 +181,23 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
                              if k in h.history})  # columns added later take their defaults
                for i in range(rows)]
     stored = h.mesh_vertices()
+    # the state figures of steps before the restart come from their snapshots, read now (the
+    # writer holds the file open below)
+    preload = next((s for s in h.snapshots if "max_compression" in s.labels and s.step <= info.step), None)
+    preload = (preload.step, h.snapshot(preload.step)) if preload is not None else None
+    peak = next((s for s in h.snapshots if "peak" in s.labels and s.step <= info.step), None)
+    peak_arrays = h.snapshot(peak.step) if peak is not None and state.peak_f > 0 else None
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
 
-    def prepare(protocol: Protocol, writer: HistoryWriter) -> None:
+    def prepare(protocol: Protocol, writer: HistoryWriter, figures: _StateFigures) -> None:
         mine = np.array([v.point for v in protocol.problem.model.mesh.vertices])
         if stored is not None and (stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)):
             raise HistoryFileError(f"--resume: the mesh rebuilt from the stored config differs from "
                                    f"the one in {part} (another netgen version?)")
+        if preload is not None:
+            protocol.load_checkpoint(preload[1])
+            figures.at_preload(records[preload[0]].contact_area)
+        figures.peak_arrays = peak_arrays
         protocol.load_checkpoint(arrays)
         writer.truncate(rows)
 
@@ -173,7 +228,10 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                 if callback:
                     callback(rec)
 
+            figures = _StateFigures(problem)
+
             def on_accept(rec: StepRecord, st: ProtocolState) -> None:
+                figures.on_accept(rec, st)
                 if snapshots:
                     snapshots.on_accept(rec, st)
 
@@ -183,7 +241,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                                       interface_rule_order=problem.interface.history.rule_order,
                                       linear_solves=protocol.solver.method, mesh_error=accuracy)
             if resume is not None:
-                prepare(protocol, writer)
+                prepare(protocol, writer, figures)
             setup = time.perf_counter() - start
             log.info("set-up %.2f s, %d DOFs", setup, problem.field.ndof)
             if writer:
@@ -191,8 +249,9 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             result = protocol.run()
             if snapshots:
                 snapshots.finish()
+            state_figures = figures.finish()
         sim = Simulation(config, model, problem, result, problem.field.ndof, setup,
-                         time.perf_counter() - start, path)
+                         time.perf_counter() - start, path, state_figures)
         if writer:
             writer.profile(result.profile)
             writer.finish(sim.summary())

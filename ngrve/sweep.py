@@ -182,7 +182,10 @@ def _summary(case: Case, status: str) -> dict:
 
 
 SUMMARY = ("pull_off_force", "apparent_pull_off_stress", "pull_off_displacement",
-           "max_compression_force", "steps", "dofs", "wall_time_total", "reason")
+           "max_compression_force", "work_of_separation", "tissue_stretch_preload",
+           "tissue_stretch_peak", "tissue_mises_preload", "tissue_mises_peak",
+           "contact_area_preload", "backing_contact_area_preload", "steps", "dofs",
+           "wall_time_total", "reason")
 
 
 def _default_workers(threads: int, cases: int, cores: int) -> int:

@@ -217,10 +217,14 @@ class _Interrupt(Exception):
     pass
 
 
-def _interrupted_and_resumed(config, whole, stop_at: int, out):
+def _interrupted_and_resumed(config, whole_sim, stop_at: int, out):
     """Run ``config`` into ``out`` until the step ``stop_at`` is accepted, resume it from its last
-    snapshot, and check it against the uninterrupted result ``whole``, to the last bit."""
+    snapshot, and check it against the uninterrupted simulation ``whole_sim``, to the last bit
+    (also the state figures at the preload and the peak, taken from the snapshots before the
+    restart)."""
     from ngrve.simulate import resume
+
+    whole = whole_sim.result
 
     def stop(rec):
         if rec.step >= stop_at:
@@ -228,7 +232,11 @@ def _interrupted_and_resumed(config, whole, stop_at: int, out):
 
     with pytest.raises(_Interrupt):
         simulate(load_config(None, config), str(out), callback=stop)
-    again = resume(out).result
+    resumed = resume(out)
+    again = resumed.result
+    for key in ("tissue_stretch_preload", "tissue_mises_preload", "contact_area_preload",
+                "tissue_stretch_peak", "tissue_mises_peak", "work_of_separation"):
+        assert resumed.summary()[key] == whole_sim.summary()[key], key
     for name in ("displacement", "force", "newton_iterations", "factorizations", "step_size"):
         np.testing.assert_array_equal([getattr(r, name) for r in again.history],
                                       [getattr(r, name) for r in whole.history], err_msg=name)
@@ -247,7 +255,7 @@ def test_resume_continues_bit_identically(run, tmp_path, stage):
     # retract: early in the retraction; follow: past the peak (path-following begins where the
     # retract branch softens, before the peak)
     stop_at = next(r.step for r in h if r.phase == "retract") + 3 if stage == "retract" else peak + 8
-    _interrupted_and_resumed(FAST, sim.result, stop_at, tmp_path / "cut.h5")
+    _interrupted_and_resumed(FAST, sim, stop_at, tmp_path / "cut.h5")
 
 
 def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
@@ -256,10 +264,11 @@ def test_resume_with_krylov_solves_is_bit_identical(tmp_path):
     run interrupted on the path-following branch and resumed retraces the uninterrupted one to
     the last bit (one thread)."""
     config = FAST + ["solver.linear=krylov"]
-    whole = simulate(load_config(None, config), "").result
+    sim = simulate(load_config(None, config), "")
+    whole = sim.result
     assert whole.completed, whole.reason
     h = whole.history
-    _interrupted_and_resumed(config, whole, max(range(len(h)), key=lambda i: h[i].force) + 8,
+    _interrupted_and_resumed(config, sim, max(range(len(h)), key=lambda i: h[i].force) + 8,
                              tmp_path / "cut.h5")
 
 

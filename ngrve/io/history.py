@@ -94,6 +94,9 @@ UNITS = {
     "bonded": "1", "separation_at_last_step": "mm", "grip_displacement": "mm",
     "vertices": "mm", "mesh_error_estimate": "N", "coarse_pull_off_force": "N",
     "mesh_error_estimate_level": "", "coarse_completed": "1",
+    "work_of_separation": "N mm", "tissue_stretch_preload": "1", "tissue_stretch_peak": "1",
+    "tissue_mises_preload": "MPa", "tissue_mises_peak": "MPa", "contact_area_preload": "mm^2",
+    "backing_contact_area_preload": "mm^2",
 }
 
 

@@ -338,6 +338,17 @@ class Interface:
         dissipated = integral(dissipated_energy_density(law, self.m, self.b))
         return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
+    def backing_contact_area(self) -> float:
+        """Area (mm^2 of the cell) in contact with the backing plane between the pillars: gap
+        closed (g <= 0) and the current point at or below the backing, z + h <= 0. 0 for a
+        surface without a backing (the flat of the probe)."""
+        height = getattr(self.surface, "height", None)
+        if height is None:
+            return 0.0
+        z = self.position(self.field.fields()[0])[-1]
+        below = ng.IfPos(-self.gap_cf, 1.0, 0.0) * ng.IfPos(-(z + height), 1.0, 0.0)
+        return ng.Integrate((self.field.volume_weight() * below) * self.ds, self.field.mesh)
+
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every gap >= the separation
         opening): the interface then carries no traction."""

@@ -1,0 +1,53 @@
+"""Peak figures of the tissue (the substrate) in one state: principal stretch and von Mises stress.
+
+With the deformation gradient F of :meth:`~ngrve.physics.hyperelastic.MixedField.
+deformation_gradient` (the axisymmetric one carries the hoop stretch), C = F^T F, B = F F^T and
+J = det F (= 1 to the discretisation):
+
+- principal stretches        lambda_i = sqrt(eig_i(C))                       (-)
+- peak principal stretch     lambda_max = max_i lambda_i >= 1                (-)
+- Cauchy stress              sigma = mu (B - I) / J - p I                    (MPa)
+- von Mises stress           sigma_vM = sqrt(3/2 s : s),  s = dev sigma = mu dev(B) / J   (MPa)
+
+(the pressure p drops out of s). Both are taken as the largest value over the points of a Gauss
+rule of order 2 (k - 1) + 2 in every element of the substrate (k the displacement order): the
+quadrature points of the forms themselves, where the finite-element stress is most accurate, not
+the mesh vertices, where a P2 gradient jumps between elements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import ngsolve as ng
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TissueFigures:
+    stretch: float   # peak principal stretch (-)
+    mises: float     # peak von Mises stress (MPa)
+
+
+class TissueProbe:
+    """Evaluates :class:`TissueFigures` of the current solution of ``field`` (a MixedField) for
+    a substrate of shear modulus ``mu`` (MPa)."""
+
+    def __init__(self, field, mu: float):
+        mesh = field.mesh
+        order = 2 * (field.order - 1) + 2
+        types = {el.type for el in mesh.Elements(ng.VOL)}
+        self.points = mesh.MapToAllElements({et: ng.IntegrationRule(et, order) for et in types}, ng.VOL)
+        u, _ = field.fields()
+        F = field.deformation_gradient(u)
+        self.C = (F.trans * F).Compile()
+        B = F * F.trans
+        J = ng.Det(F)
+        s = mu * (B - ng.Trace(B) / 3 * ng.Id(3)) / J
+        self.mises = ng.sqrt(1.5 * ng.InnerProduct(s, s)).Compile()
+
+    def __call__(self) -> TissueFigures:
+        C = np.asarray(self.C(self.points)).reshape(-1, 3, 3)
+        stretch = float(np.sqrt(np.max(np.linalg.eigvalsh(C))))
+        mises = float(np.max(self.mises(self.points)))
+        return TissueFigures(stretch, mises)
