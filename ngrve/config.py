@@ -59,6 +59,12 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         MPa, > 0. The plane-strain modulus is E* = 4 shear_modulus (E = 3 mu, nu = 0.5).
     ``density = 1.02e-6``
         kg/mm^3, >= 0.
+    ``tissue = "none"``
+        ``"none"`` | ``"neural"`` | ``"pvc"`` | ``"aorta"`` | ``"bowel"``: a tissue preset
+        (:mod:`ngrve.tissues`, each value with its source) that fills ``shear_modulus = E / 3``
+        and ``cohesive.work`` (its adhesion energy with PDMS; the strength and stiffness stay
+        those of ``cohesive.preset``, which becomes ``"none"``) where the config does not give
+        them. Explicit keys win.
 
 ``[cohesive]`` (normal traction-separation law between substrate and rigid surface)
     ``preset = "czm3"``
@@ -281,7 +287,7 @@ from pathlib import Path
 from typing import Any, ClassVar, Final, Literal, NamedTuple, Self, get_args, get_origin
 
 from geometry.lattice import apex_to_pillar, hexagonal_cell_area, lattice_pitch, min_periodic_pitch
-from ngrve import reference, sizing
+from ngrve import reference, sizing, tissues
 from ngrve.errors import ConfigError
 from ngrve.lengths import BilinearOpenings, cohesive_zone_length, table_work
 
@@ -310,6 +316,7 @@ ProbeSymmetry = Literal["axisym", "quarter", "sector"]
 Placement = Literal["pillar", "centroid"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
+TissueName = Literal["none", "neural", "pvc", "aorta", "bowel"]  # ngrve.tissues.TISSUES
 Law = Literal["bilinear", "exponential", "tabulated"]
 Activation = Literal["contact", "footprint", "always", "none"]
 Method = Literal["displacement", "arclength", "dynamic"]
@@ -540,12 +547,14 @@ class GeometryConfig(_Section):
 
 @dataclass(frozen=True)
 class MaterialConfig(_Section):
-    """Incompressible neo-Hookean substrate."""
+    """Incompressible neo-Hookean substrate. ``tissue`` (:mod:`ngrve.tissues`) fills
+    ``shear_modulus`` and ``cohesive.work`` where the config does not give them."""
 
     TABLE: ClassVar[str] = "material"
 
     shear_modulus: float = field(default=0.005, metadata=_above(0, "MPa"))
     density: float = field(default=1.02e-6, metadata=_at_least(0, "kg/mm^3"))
+    tissue: TissueName = "none"
 
     @property
     def E_star(self) -> float:
@@ -836,6 +845,7 @@ class Config:
                 raise ConfigError(name, f"unknown table (allowed: {', '.join(_SECTIONS)})")
             if not isinstance(table, Mapping):
                 raise _not_a_table(name, table)
+        raw = _with_tissue(raw)
         return cls(**{name: kind.from_table(raw.get(name, {})) for name, kind in _SECTIONS.items()})
 
     @classmethod
@@ -891,10 +901,33 @@ class Config:
         (another cell or rim gets its own preset keys) unless the changes give mesh keys.
         """
         raw = self.to_dict()
+        if "material.tissue" in changes:  # the new tissue's values, unless changed too
+            raw["material"].pop("shear_modulus")
+            if "cohesive.work" not in changes and "cohesive.preset" not in changes:
+                raw["cohesive"].pop("work")
         if not any(key.startswith("mesh.") and key.split(".", 1)[1] in sizing.PRESET_KEYS
                    for key in changes):
             raw["mesh"] = sizing.unresolved(raw["mesh"])  # the preset resolves afresh
         return self.from_dict(_merged(raw, changes))
+
+
+def _with_tissue(raw: Mapping[str, Any]) -> dict:
+    """Raw tables with ``material.tissue``'s modulus and adhesion energy filled in where not
+    given (:mod:`ngrve.tissues`): shear_modulus = E / 3; cohesive.work = w with the adhesive's
+    strength and stiffness (of ``cohesive.preset``, czm3 by default) as its own values
+    (preset "none"), unless the cohesive table gives ``work`` itself."""
+    name = raw.get("material", {}).get("tissue", "none")
+    if name == "none":
+        return dict(raw)
+    _choice("material.tissue", name, get_args(TissueName))
+    t = tissues.tissue(name)
+    material = {"shear_modulus": t.shear_modulus, **raw["material"]}
+    cohesive = dict(raw.get("cohesive", {}))
+    if "work" not in cohesive:
+        preset = _choice("cohesive.preset", cohesive.pop("preset", "czm3"), get_args(PresetName))
+        law = COHESIVE_PRESETS[preset]._asdict() if preset != "none" else {}
+        cohesive = {**law, **cohesive, "preset": "none", "work": t.work}
+    return {**raw, "material": material, "cohesive": cohesive}
 
 
 def load_config(
