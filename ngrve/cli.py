@@ -1,4 +1,5 @@
-"""The ``ngrve`` command line: ``mesh``, ``run`` (and ``run --resume``), ``info``, ``plot``, ``export``.
+"""The ``ngrve`` command line: ``config``, ``mesh``, ``run`` (and ``run --resume``), ``sweep``,
+``upscale``, ``design`` (:mod:`ngrve.design.cli`), ``info``, ``plot``, ``export``.
 
 Bad input exits with status 2 and one line ``ngrve: error: KEY: reason`` on stderr, before any
 meshing starts; no traceback.
@@ -70,6 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "for a probe config")
     p_up.add_argument("file", metavar="CELL.h5")
     p_up.add_argument("-o", "--output", metavar="LAW.toml", help="write the table there (default: print it)")
+
+    from .design.cli import add_parser as add_design_parser
+
+    add_design_parser(sub)
 
     p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
     p_info.add_argument("files", nargs="+", metavar="OUT.h5")
@@ -367,6 +372,12 @@ def cmd_export(args, out=sys.stdout) -> int:
     return 0
 
 
+def cmd_design(args, out=sys.stdout) -> int:
+    from .design.cli import run
+
+    return run(args, out)
+
+
 class _Bar:
     """A one-line progress display on a terminal: step, displacement, force."""
 
@@ -396,7 +407,8 @@ def main(argv=None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep,
-                    "info": cmd_info, "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale}
+                    "info": cmd_info, "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale,
+                    "design": cmd_design}
         return commands[args.command](args)
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)
