@@ -3,7 +3,7 @@
     python studies/make_report.py [--fast] [--collect]
 
 Runs the studies in turn (smooth_verification, rve_verification, validation, parametric with
-czm3/czm4 under both spacing readings, thickness, rim_band (the fillet table), anchors, probe_on_pillars, speed_accuracy,
+czm3/czm4 under both spacing readings, thickness, rim_band (the fillet table), anchors, probe_on_pillars, design_maps, speed_accuracy,
 stability, benchmark_run;
 ``--fast``: their fast modes; ``--only a,b``: those studies, the others' outputs collected as
 they are), then writes studies/REPORT.md: what the paper states next to what each study
@@ -56,6 +56,11 @@ STUDIES = [
      "The paper calls a model of the whole pillared probe 'not practical' and multiplies its "
      "half-pillar RVE's force by 252 (all 126 pillars in contact), 80 or 40 (40 or 20 pillars on "
      "the contact perimeter)."),
+    ("design_maps", [], "Design maps across tissues (paper Sec. 4)",
+     "The paper: small spacing may suit very soft (1-10 kPa) neural tissue, reducing local "
+     "deformation; large spacing and small aspect ratio, with backing contact, may combine "
+     "adhesion and traction (aorta, 0.1-1 MPa); optimal spacings and aspect ratios may exist for "
+     "each stiffness. It runs one substrate (15 kPa)."),
     ("speed_accuracy", [], "Speed against accuracy", ""),
     ("stability", [], "Where the solution methods fail",
      "The paper used dynamic implicit steps 'because of convergence difficulties during separation' "
@@ -126,7 +131,7 @@ def targets(out: pathlib.Path = OUT) -> str:
             "| target | asked | measured | met |\n|---|---|---|---|\n" + "\n".join(rows) + "\n")
 
 
-GROUPS = ("verification", "parametric", "benchmarks")  # the folders of the study scripts
+GROUPS = ("verification", "parametric", "benchmarks", "design")  # the folders of the study scripts
 
 
 def study_path(name: str) -> pathlib.Path:

@@ -563,3 +563,25 @@ def test_defaults_fast():
         assert abs(r["error"]) < 0.01, r
         assert abs(r["change_from_stored"]) < 5e-4, r
         assert r["mesh_error_attribute"].startswith("mesh error ") and not r["warned"], r
+
+
+@pytest.mark.xdist_group("design-runs")
+def test_design_maps_fast():
+    """studies/design/design_maps.py --fast: the 8-point map (all separate), the equality pair
+    (lengths x 2, moduli x 10: the dimensionless pull-off to 0.2%), the axisymmetric cell against
+    the 3D wedge at the nominal point (within 1.5%: the axisym standard mesh is -0.04% from its
+    converged answer, the wedge draft -0.62%, and the two cells' converged answers differ by
+    0.07%), one solved design (max adhesion: the smaller gap) verified at the reference mesh
+    within 5%, the figures and the page."""
+    rep = _load("design_maps").main(["--fast"])
+    assert rep["map"]["points"] == 8 and rep["map"]["separated"] == 8
+    (pair,) = rep["equality"]
+    assert abs(pair["difference"]["pull_off_stress_over_E"]) < 2e-3, pair
+    (spot,) = rep["spot_check"]
+    assert abs(spot["error"]) < 0.015, spot
+    (design,) = rep["designs"]
+    assert design["verify_reason"] == "separated" and abs(design["fine_change"]) < 0.05, design
+    assert design["s_over_r"] == pytest.approx(0.128 / 0.07, rel=0.05)  # the smaller gap of the map
+    for name in rep["figures"]:
+        assert (STUDIES / "out" / name).stat().st_size > 10_000
+    assert rep["page"]["megabytes"] > 1
