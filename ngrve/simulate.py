@@ -65,6 +65,16 @@ class Simulation:
         return s
 
 
+def _ends_compression(rec: StepRecord, st: ProtocolState) -> bool:
+    """The accepted step ``rec`` is the last of the compression (the preload or indentation)."""
+    return rec.phase == "compress" and st.phase == "retract"
+
+
+def _at_peak(rec: StepRecord, st: ProtocolState) -> bool:
+    """The accepted step ``rec`` carries the largest tensile force so far."""
+    return rec.force > 0 and rec.force >= st.peak_f
+
+
 class _StateFigures:
     """The tissue's peak principal stretch and von Mises stress (:mod:`ngrve.physics.tissue`) and
     the contact split at the end of compression (the preload) and at the peak pull-off; the
@@ -76,11 +86,12 @@ class _StateFigures:
         self.figures: dict[str, float] = {}
         self.peak_arrays: dict | None = None
 
-    def on_accept(self, rec: StepRecord, st: ProtocolState) -> None:
-        if rec.phase == "compress" and st.phase == "retract":
+    def on_accept(self, rec: StepRecord, st: ProtocolState, arrays: dict | None = None) -> None:
+        """``arrays``: a checkpoint of this step already taken (the snapshots'), else None."""
+        if _ends_compression(rec, st):
             self.at_preload(rec.contact_area)
-        if rec.force > 0 and rec.force >= st.peak_f:
-            self.peak_arrays = self.problem.checkpoint()
+        if _at_peak(rec, st):
+            self.peak_arrays = arrays if arrays is not None else self.problem.checkpoint()
 
     def at_preload(self, contact_area: float) -> None:
         t = self.probe()
@@ -114,16 +125,17 @@ class _Snapshots:
         self.peak_written = -1
         self.last_step = -1
 
-    def on_accept(self, rec: StepRecord, st: ProtocolState) -> None:
+    def on_accept(self, rec: StepRecord, st: ProtocolState) -> dict | None:
+        """Keep or write this step's snapshot; returns the checkpoint taken (None if none)."""
         labels = []
         if rec.step == 0:
             labels.append("first_contact")
-        if rec.phase == "compress" and st.phase == "retract":
+        if _ends_compression(rec, st):
             labels.append("max_compression")
         if self.every and rec.step % self.every == 0:
             labels.append("every")
         state = dataclasses.asdict(st)
-        at_peak = rec.force > 0 and rec.force >= st.peak_f
+        at_peak = _at_peak(rec, st)
         arrays = self.checkpoint() if (at_peak or labels) else None
         if at_peak:
             self.peak = (rec.step, arrays, state)
@@ -133,6 +145,7 @@ class _Snapshots:
             self.writer.snapshot(rec.step, labels, arrays, state)
         self.last_step = rec.step
         self.last_state = state
+        return arrays
 
     def _write_peak(self) -> None:
         step, arrays, state = self.peak
@@ -183,10 +196,12 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
     stored = h.mesh_vertices()
     # the state figures of steps before the restart come from their snapshots, read now (the
     # writer holds the file open below)
-    preload = next((s for s in h.snapshots if "max_compression" in s.labels and s.step <= info.step), None)
-    preload = (preload.step, h.snapshot(preload.step)) if preload is not None else None
-    peak = next((s for s in h.snapshots if "peak" in s.labels and s.step <= info.step), None)
-    peak_arrays = h.snapshot(peak.step) if peak is not None and state.peak_f > 0 else None
+    def earlier(label):
+        return next((s.step for s in h.snapshots if label in s.labels and s.step <= info.step), None)
+
+    preload_step, peak_step = earlier("max_compression"), earlier("peak")
+    preload_arrays = h.snapshot(preload_step) if preload_step is not None else None
+    peak_arrays = h.snapshot(peak_step) if peak_step is not None and state.peak_f > 0 else None
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
 
     def prepare(protocol: Protocol, writer: HistoryWriter, figures: _StateFigures) -> None:
@@ -194,9 +209,9 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
         if stored is not None and (stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)):
             raise HistoryFileError(f"--resume: the mesh rebuilt from the stored config differs from "
                                    f"the one in {part} (another netgen version?)")
-        if preload is not None:
-            protocol.load_checkpoint(preload[1])
-            figures.at_preload(records[preload[0]].contact_area)
+        if preload_arrays is not None:
+            protocol.load_checkpoint(preload_arrays)
+            figures.at_preload(records[preload_step].contact_area)
         figures.peak_arrays = peak_arrays
         protocol.load_checkpoint(arrays)
         writer.truncate(rows)
@@ -231,9 +246,9 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             figures = _StateFigures(problem)
 
             def on_accept(rec: StepRecord, st: ProtocolState) -> None:
-                figures.on_accept(rec, st)
-                if snapshots:
-                    snapshots.on_accept(rec, st)
+                # one checkpoint of a peak step serves both (the snapshots' holds the figures')
+                arrays = snapshots.on_accept(rec, st) if snapshots else None
+                figures.on_accept(rec, st, arrays)
 
             protocol = Protocol(problem, on_step, state=state, history=records, on_accept=on_accept)
             if writer:  # provenance: what solver.linear = "auto" chose, the mesh's measured error
