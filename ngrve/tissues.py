@@ -53,8 +53,13 @@ class Tissue:
 
     @property
     def E_star(self) -> float:
-        """Plane-strain modulus E / (1 - nu^2) = 4 E / 3 (MPa)."""
-        return 4 * self.E / 3
+        """Plane-strain modulus (MPa), :func:`plane_strain_modulus`."""
+        return plane_strain_modulus(self.E)
+
+
+def plane_strain_modulus(E: float) -> float:
+    """E* = E / (1 - nu^2) = 4 E / 3 (MPa) of an incompressible tissue of Young's modulus E."""
+    return 4 * E / 3
 
 
 TISSUES: dict[str, Tissue] = {t.name: t for t in (

@@ -99,7 +99,7 @@ def _tqdm(total):
 def cmd_solve(args, out) -> int:
     import time
 
-    from ngrve.design.maps import read_points, read_spec
+    from ngrve.design.maps import peak_strain, read_points, read_spec
     from ngrve.design.solve import Bounds, Surrogate, solve, solve_verified, tissue_values, verify
 
     t0 = time.perf_counter()
@@ -121,7 +121,7 @@ def cmd_solve(args, out) -> int:
         solved = solve_verified(points, E, bounds, args.objective, args.max_strain, name, w, base=base)
         design = solved.design
         for k, (d, p) in enumerate(solved.rounds, start=1):
-            ran = f"{p['pull_off_stress'] * 1e3:.4g} kPa, strain {_strain_of(p):.3g}" if p["ok"] else p["reason"][:60]
+            ran = f"{p['pull_off_stress'] * 1e3:.4g} kPa, strain {peak_strain(p):.3g}" if p["ok"] else p["reason"][:60]
             rows.append((f"round {k}", f"r {d.r:.4g} mm, h/r {d.h_over_r:.3g}, s/r {d.s_over_r:.3g}: predicted "
                                        f"{d.pull_off_stress * 1e3:.4g} kPa, strain {d.strain:.3g}; run {ran}"))
         rows.append(("infill", "converged (a run agreed with its prediction)" if solved.converged
@@ -132,7 +132,7 @@ def cmd_solve(args, out) -> int:
              ("predicted", f"pull-off stress {design.pull_off_stress * 1e3:.4g} kPa, peak strain {design.strain:.3g}")]
     if not args.no_verify:
         p = solved.point
-        rows.append(("at the map's mesh", f"{p['pull_off_stress'] * 1e3:.4g} kPa, peak strain {_strain_of(p):.3g} ({p['reason']})"))
+        rows.append(("at the map's mesh", f"{p['pull_off_stress'] * 1e3:.4g} kPa, peak strain {peak_strain(p):.3g} ({p['reason']})"))
     if design.best_map_point:
         b = design.best_map_point
         rows.append(("best map point", f"r {b['r']:.4g} mm, h/r {b['h_over_r']:.3g}, s/r {b['s_over_r']:.3g}: "
@@ -160,12 +160,6 @@ def _quiet_mesh_warnings() -> None:
     import logging
 
     logging.getLogger("ngrve.simulate").setLevel(logging.ERROR)
-
-
-def _strain_of(p: dict) -> float:
-    from ngrve.design.solve import _strain
-
-    return _strain(p)
 
 
 def cmd_page(args, out) -> int:

@@ -38,6 +38,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from geometry.lattice import hexagonal_cell_area, lattice_pitch
 from ngrve import sizing, tissues
 from ngrve.config import Config, ConfigError
 from ngrve.design.groups import PRESSURE_RATIO
@@ -105,17 +106,15 @@ def point_keys(tissue: str, r: float, h_over_r: float, s_over_r: float,
     t = tissues.tissue(tissue)
     label = tissue if E is None or E == t.E else "none"  # another modulus: not the preset
     E = t.E if E is None else E
-    E_star = 4 * E / 3
     s = s_over_r * r
-    pitch = s + 2 * r
-    area = math.sqrt(3) / 2 * pitch**2
+    area = hexagonal_cell_area(lattice_pitch(s, r, "gap"))
     return {"material.tissue": label, "material.shear_modulus": E / 3, "cohesive.work": t.work,
             "geometry.pillar_radius": r, "geometry.pillar_height": h_over_r * r,
             "geometry.spacing": s, "geometry.spacing_is": "gap",
             "geometry.rim_fillet": FILLET_OVER_R * r,
             "geometry.substrate_thickness": THICKNESS_OVER_R * r,
             "loading.initial_gap": GAP0_OVER_R * r, "loading.max_step": STEP_OVER_R * r,
-            "loading.preload": pressure_ratio * E_star * area}
+            "loading.preload": pressure_ratio * tissues.plane_strain_modulus(E) * area}
 
 
 def _adhesive() -> dict:
@@ -172,7 +171,7 @@ def _describe(keys: dict) -> str:
 POINT_FIELDS = ("tissue", "E", "r", "h_over_r", "s_over_r", "status", "ok", "pull_off_lower_bound", "reason",
                 "pull_off_stress", "pull_off_stress_over_E", "work_of_separation",
                 "stretch_preload", "stretch_peak", "mises_preload", "mises_peak",
-                "contact_fraction", "backing_fraction", "accuracy", "wall_time", "file")
+                "contact_fraction", "backing_fraction", "accuracy", "dofs", "wall_time", "file")
 
 
 def _float(row: dict, key: str) -> float:
@@ -182,10 +181,15 @@ def _float(row: dict, key: str) -> float:
         return math.nan
 
 
-def point_from_row(row: dict, spec: MapSpec) -> dict:
-    """A map point from a sweep index row (its zipped keys and summary figures)."""
+def _count(value: float) -> int | float:
+    return int(value) if math.isfinite(value) else value
+
+
+def point_from_row(row: dict, base: dict) -> dict:
+    """A map point from a sweep index row (its zipped keys and summary figures) of a map whose
+    points share the dotted keys ``base``."""
     keys = {k: row[k] for k in row if "." in k}
-    config = point_config({k: _parse(v) for k, v in keys.items()}, spec.base)
+    config = point_config({k: _parse(v) for k, v in keys.items()}, base)
     g = config.geometry
     A = g.cell_area
     r = g.pillar_radius
@@ -198,7 +202,7 @@ def point_from_row(row: dict, spec: MapSpec) -> dict:
             "s_over_r": (g.pitch - 2 * r) / r, "status": status, "ok": ok,
             "pull_off_lower_bound": finished and not ok and _snapped_at_peak(row),
             "reason": row.get("reason", ""),
-            "pull_off_stress": force / A, "pull_off_stress_over_E": force / A / (4 * E / 3),
+            "pull_off_stress": force / A, "pull_off_stress_over_E": force / A / config.E_star,
             "work_of_separation": _float(row, "work_of_separation") / A,
             "stretch_preload": _float(row, "tissue_stretch_preload"),
             "stretch_peak": _float(row, "tissue_stretch_peak"),
@@ -207,7 +211,16 @@ def point_from_row(row: dict, spec: MapSpec) -> dict:
             "contact_fraction": _float(row, "contact_area_preload") / A,
             "backing_fraction": _float(row, "backing_contact_area_preload") / A,
             "accuracy": accuracy_class(config),
-            "wall_time": _float(row, "wall_time_total"), "file": row.get("file", "")}
+            "dofs": _count(_float(row, "dofs")), "wall_time": _float(row, "wall_time_total"),
+            "file": row.get("file", "")}
+
+
+def peak_strain(point: dict) -> float:
+    """lambda_max - 1 of a map point: the larger of its peak stretches at the preload and at the
+    peak pull-off, less one (NaN if neither is known)."""
+    values = [v for v in (point.get("stretch_preload"), point.get("stretch_peak"))
+              if isinstance(v, (int, float)) and math.isfinite(v)]
+    return max(values) - 1 if values else math.nan
 
 
 def _snapped_at_peak(row: dict) -> bool:
@@ -245,13 +258,12 @@ def evaluate(keys: dict, base: dict | None = None) -> dict:
     """One fresh run of a point's keys over ``base`` (no history file), as a map point."""
     from ngrve.simulate import simulate
 
-    spec = MapSpec(base=dict(base or MapSpec().base))
-    config = point_config(keys, spec.base)
+    base = MapSpec().base if base is None else base
     try:
-        row = {**keys, **simulate(config, "").summary(), "status": "done"}
+        row = {**keys, **simulate(point_config(keys, base), "").summary(), "status": "done"}
     except Exception as exc:  # a failing run is a point too
         row = {**keys, "status": "failed", "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
-    return point_from_row(row, spec)
+    return point_from_row(row, base)
 
 
 def run_map(spec: MapSpec, folder: str | os.PathLike, workers: int | None = None,
@@ -267,7 +279,7 @@ def run_map(spec: MapSpec, folder: str | os.PathLike, workers: int | None = None
     (folder / "spec.json").write_text(json.dumps(asdict(spec), indent=1))
     log.info("design map: %d points into %s", n, folder)
     rows = sweep(study, folder / "cases", workers=workers, progress=progress)
-    points = [point_from_row(row, spec) for row in rows]
+    points = [point_from_row(row, spec.base) for row in rows]
     write_points(points, folder)
     return points
 

@@ -32,6 +32,7 @@ from scipy.optimize import NonlinearConstraint, differential_evolution
 
 from ngrve import tissues
 from ngrve.config import ConfigError
+from ngrve.design.maps import peak_strain
 
 log = logging.getLogger(__name__)
 
@@ -97,14 +98,14 @@ class Surrogate:
         self.span = np.where(self.varied, self.hi - self.lo, 1.0)
         Z = self._z(X)
         ok = np.array([bool(p.get("ok")) and _finite(p.get("pull_off_stress_over_E"))
-                       and p["pull_off_stress_over_E"] > 0 and _finite(_strain(p)) and _strain(p) > 0
+                       and p["pull_off_stress_over_E"] > 0 and _finite(peak_strain(p)) and peak_strain(p) > 0
                        for p in pts])
         if ok.sum() < 5:
             raise ConfigError("--map", f"needs at least 5 map points that separated, got {int(ok.sum())}")
         self.points = pts
         self.force = RBFInterpolator(Z[ok], np.log([p["pull_off_stress_over_E"] for p, o in zip(pts, ok) if o]),
                                      kernel="thin_plate_spline", smoothing=smoothing)
-        self.strain_fit = RBFInterpolator(Z[ok], np.log([_strain(p) for p, o in zip(pts, ok) if o]),
+        self.strain_fit = RBFInterpolator(Z[ok], np.log([peak_strain(p) for p, o in zip(pts, ok) if o]),
                                           kernel="thin_plate_spline", smoothing=smoothing)
         self.success = RBFInterpolator(Z, ok.astype(float), kernel="linear", smoothing=smoothing)
 
@@ -118,8 +119,7 @@ class Surrogate:
     def predict(self, r, h_over_r, s_over_r, E) -> tuple[float, float, float]:
         """(pull-off stress MPa, strain, success indicator) at one design."""
         z = self._z(_x(r, h_over_r, s_over_r, E))
-        E_star = 4 * E / 3
-        return (float(np.exp(self.force(z)[0])) * E_star, float(np.exp(self.strain_fit(z)[0])),
+        return (float(np.exp(self.force(z)[0])) * tissues.plane_strain_modulus(E), float(np.exp(self.strain_fit(z)[0])),
                 float(self.success(z)[0]))
 
 
@@ -129,13 +129,6 @@ def _x(r, h, s, E):
 
 def _finite(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)
-
-
-def _strain(p: dict) -> float:
-    """lambda_max - 1 of a map point: its larger stretch of the preload and the peak."""
-    values = [p.get(k) for k in ("stretch_preload", "stretch_peak")]
-    values = [v for v in values if _finite(v)]
-    return max(values) - 1 if values else math.nan
 
 
 def solve(surrogate: Surrogate, E: float, bounds: Bounds, objective: str = "max-adhesion",
@@ -222,12 +215,12 @@ def _best_map_point(surrogate: Surrogate, E: float, bounds: Bounds, max_strain: 
     Es = sorted({p["E"] for p in surrogate.points}, key=lambda e: abs(math.log(e / E)))
     cand = [p for p in surrogate.points if p["E"] == Es[0] and p.get("ok")
             and bounds.r[0] <= p["r"] <= bounds.r[1] and bounds.h_over_r[0] <= p["h_over_r"] <= bounds.h_over_r[1]
-            and bounds.s_over_r[0] <= p["s_over_r"] <= bounds.s_over_r[1] and _strain(p) <= max_strain
+            and bounds.s_over_r[0] <= p["s_over_r"] <= bounds.s_over_r[1] and peak_strain(p) <= max_strain
             and _finite(p.get("pull_off_stress"))]
     if not cand:
         return {}
     best = max(cand, key=lambda p: -sign * p["pull_off_stress"])
-    return {k: best[k] for k in ("E", "r", "h_over_r", "s_over_r", "pull_off_stress")} | {"strain": _strain(best)}
+    return {k: best[k] for k in ("E", "r", "h_over_r", "s_over_r", "pull_off_stress")} | {"strain": peak_strain(best)}
 
 
 @dataclass(frozen=True)
@@ -263,12 +256,12 @@ def solve_verified(points: list[dict], E: float, bounds: Bounds, objective: str 
         pts.append(point)
         ran = point.get("ok") and _finite(point.get("pull_off_stress"))
         if ran and abs(point["pull_off_stress"] / design.pull_off_stress - 1) <= tol \
-                and _strain(point) <= max_strain * (1 + tol):
+                and peak_strain(point) <= max_strain * (1 + tol):
             converged = True
             break
     sign = -1.0 if objective == "max-adhesion" else 1.0
     good = [(d, p) for d, p in rounds if p.get("ok") and _finite(p.get("pull_off_stress"))
-            and _strain(p) <= max_strain]
+            and peak_strain(p) <= max_strain]
     best = design.best_map_point
     if best and not math.isclose(best["E"], E, rel_tol=1e-9):
         best = {}  # a map point of another modulus is no design for this one
@@ -280,7 +273,7 @@ def solve_verified(points: list[dict], E: float, bounds: Bounds, objective: str 
         match = next(q for q in points if all(math.isclose(q[k], best[k], rel_tol=1e-9)
                                                for k in ("E", "r", "h_over_r", "s_over_r")) and q.get("ok"))
         d = dataclasses.replace(design, r=match["r"], h_over_r=match["h_over_r"], s_over_r=match["s_over_r"],
-                                pull_off_stress=match["pull_off_stress"], strain=_strain(match))
+                                pull_off_stress=match["pull_off_stress"], strain=peak_strain(match))
         return Solved(d, match, rounds, converged)
     raise ConfigError("--max-strain", f"no run of the surrogate's optima met the strain limit "
                       f"{max_strain:g} in {len(rounds)} rounds")
@@ -293,29 +286,26 @@ def verify(design: Design, base: dict | None = None, fidelity: str = "reference"
     surface instability under the preload that SPEC records for fine rim meshes (bowel, r =
     0.025 mm, s/r 14.6: steps collapsed in compression at n = 8, separated at n = 4)."""
     from ngrve import sizing
-    from ngrve.design.maps import point_config
-    from ngrve.simulate import simulate
+    from ngrve.design.maps import evaluate, point_config
 
-    config = point_config(design.keys(), {"geometry.cell": "axisym", **(base or {}),
-                                          "mesh.fidelity": fidelity, "output.file": "design-verify.h5"})
-    tries = [(fidelity, config)]
-    standard = sizing.preset_mesh(config, "standard")
+    keys = design.keys()
+    finer = {"geometry.cell": "axisym", **(base or {}), "mesh.fidelity": fidelity}
+    tries = [(fidelity, finer)]
+    standard = sizing.preset_mesh(point_config(keys, finer), "standard")
     if standard["rim_band_elements"] > 0:
-        doubled = {f"mesh.{k}": v for k, v in standard.items()} | {
-            "mesh.fidelity": "custom", "mesh.rim_band_elements": 2 * standard["rim_band_elements"]}
-        tries.append((f"standard band x2 (n = {2 * standard['rim_band_elements']:g})", config.replace(**doubled)))
+        n = 2 * standard["rim_band_elements"]
+        tries.append((f"standard band x2 (n = {n:g})", finer | {f"mesh.{k}": v for k, v in standard.items()}
+                      | {"mesh.fidelity": "custom", "mesh.rim_band_elements": n}))
     failed = []
-    for name, cfg in tries:
-        s = simulate(cfg, "").summary()
-        if s["reason"] == "separated":
+    for name, mesh in tries:
+        point = evaluate(keys, mesh)
+        if point["ok"]:
             break
-        failed.append(f"{name}: {s['reason'][:80]}")
-    A = config.geometry.cell_area
-    strain = max(s.get("tissue_stretch_preload", math.nan), s.get("tissue_stretch_peak", math.nan)) - 1
-    return {"pull_off_stress": s["pull_off_force"] / A, "strain": strain, "reason": s["reason"],
-            "dofs": s["dofs"], "wall_time": s["wall_time_total"], "fidelity": name,
-            "failed": failed,
-            "pull_off_error": s["pull_off_force"] / A / design.pull_off_stress - 1,
+        failed.append(f"{name}: {point['reason'][:80]}")
+    strain = peak_strain(point)
+    return {"pull_off_stress": point["pull_off_stress"], "strain": strain, "reason": point["reason"],
+            "dofs": point["dofs"], "wall_time": point["wall_time"], "fidelity": name, "failed": failed,
+            "pull_off_error": point["pull_off_stress"] / design.pull_off_stress - 1,
             "strain_error": strain / design.strain - 1 if design.strain else math.nan}
 
 

@@ -32,6 +32,8 @@ import time
 
 import numpy as np
 
+from ngrve.design.maps import peak_strain
+
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 
 SPOT_GEOMETRIES = ((0.07, 1.0, 0.256 / 0.07), (0.04, 0.5, 0.128 / 0.07), (0.14, 2.0, 0.512 / 0.07))
@@ -127,7 +129,7 @@ def solve_designs(points, tissues_, max_strain, fidelity, base):
                          "s_over_r": d.s_over_r, "rounds": len(solved.rounds), "converged": solved.converged,
                          "round_errors": [r[1]["pull_off_stress"] / r[0].pull_off_stress - 1 if r[1]["ok"] else None
                                           for r in solved.rounds],
-                         "map_mesh_kpa": 1e3 * p["pull_off_stress"], "map_mesh_strain": strain(p),
+                         "map_mesh_kpa": 1e3 * p["pull_off_stress"], "map_mesh_strain": peak_strain(p),
                          "verified_kpa": 1e3 * v["pull_off_stress"], "verified_strain": v["strain"],
                          "fine_change": v["pull_off_stress"] / p["pull_off_stress"] - 1,
                          "verify_reason": v["reason"], "verify_dofs": v["dofs"], "fidelity": v["fidelity"],
@@ -135,11 +137,6 @@ def solve_designs(points, tissues_, max_strain, fidelity, base):
                          "best_map_point": d.best_map_point, "seconds": time.perf_counter() - t0})
             break
     return rows
-
-
-def strain(p):
-    values = [p[k] for k in ("stretch_preload", "stretch_peak") if _ok(p.get(k))]
-    return max(values) - 1 if values else math.nan
 
 
 def known(p):
@@ -172,7 +169,7 @@ def claims(points):
         backing = [p for p in backing_all if known(p)]
         # (c) optimum
         best = max(ok, key=lambda p: p["pull_off_stress"]) if ok else None
-        held = [p for p in ok if strain(p) <= STRAIN_LIMIT]
+        held = [p for p in ok if peak_strain(p) <= STRAIN_LIMIT]
         best_held = max(held, key=lambda p: p["pull_off_stress"]) if held else None
         out[t] = {"E": pts[0]["E"], "points": len(pts), "failed": len(pts) - len(ok),
                   "separated": sum(p["ok"] for p in pts),
@@ -191,7 +188,7 @@ def _brief(p):
     if p is None:
         return None
     return {"r": p["r"], "h_over_r": round(p["h_over_r"], 4), "s_over_r": round(p["s_over_r"], 4),
-            "kpa": 1e3 * p["pull_off_stress"], "strain": strain(p), "stretch_preload": p["stretch_preload"]}
+            "kpa": 1e3 * p["pull_off_stress"], "strain": peak_strain(p), "stretch_preload": p["stretch_preload"]}
 
 
 def figures(points, name):
@@ -208,8 +205,8 @@ def figures(points, name):
     tissues_ = sorted({p["tissue"] for p in points}, key=lambda t: min(p["E"] for p in points if p["tissue"] == t))
     fig, axes = plt.subplots(1, len(tissues_), figsize=(4.2 * len(tissues_), 3.8), constrained_layout=True, squeeze=False)
     for ax, t in zip(axes[0], tissues_):
-        ok = [p for p in points if p["tissue"] == t and known(p) and _ok(strain(p))]
-        xs = [strain(p) for p in ok]
+        ok = [p for p in points if p["tissue"] == t and known(p) and _ok(peak_strain(p))]
+        xs = [peak_strain(p) for p in ok]
         ys = [1e3 * p["pull_off_stress"] for p in ok]
         ax.scatter(xs, ys, s=8, c="0.7", label="map points")
         front = pareto_front(xs, ys)
@@ -217,8 +214,8 @@ def figures(points, name):
         for d in TABLE2:
             p = _find(ok, t, d["r"], d["h_over_r"], d["s_over_r"])
             if p:
-                ax.plot(strain(p), 1e3 * p["pull_off_stress"], "k*", ms=8)
-                ax.annotate(d["label"], (strain(p), 1e3 * p["pull_off_stress"]), fontsize=8,
+                ax.plot(peak_strain(p), 1e3 * p["pull_off_stress"], "k*", ms=8)
+                ax.annotate(d["label"], (peak_strain(p), 1e3 * p["pull_off_stress"]), fontsize=8,
                             xytext=(3, 3), textcoords="offset points")
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
