@@ -201,6 +201,7 @@ def cmd_run(args, out=sys.stdout) -> int:
     ]
     if sim.apparent_pull_off_stress is not None:
         rows.append(("apparent stress", f"{sim.apparent_pull_off_stress:.6g} MPa"))
+    rows += _traction_rows(r.traction, unit)
     rows += [
         ("max compression", f"{r.max_compression_force:.6g} N at d = {r.max_compression_displacement:.5g} mm"),
         ("steps", f"{r.steps} accepted, {r.rejected_steps} rejected, {r.newton_iterations} Newton "
@@ -258,6 +259,23 @@ def profile_table(profile: dict, setup: float) -> str:
     return "time split (s)\n" + "\n".join(lines)
 
 
+def _traction_rows(traction: dict, unit: str) -> list[tuple[str, str]]:
+    """The shear phase's figures (:func:`ngrve.solve.shear.traction_summary`), if it had one."""
+    if not traction:
+        return []
+    t = traction
+    rows = [("static traction", f"{t['static_traction']:.6g} N {unit} at travel "
+                                f"{t['static_traction_travel']:.5g} mm, F_t/F_n "
+                                f"{t['static_friction_coefficient']:.4g}")]
+    if t["sliding_traction"] == t["sliding_traction"]:  # not NaN: the contact slid as a whole
+        rows.append(("sliding traction", f"{t['sliding_traction']:.6g} N {unit} from travel "
+                                         f"{t['sliding_onset_travel']:.5g} mm, F_t/F_n "
+                                         f"{t['sliding_friction_coefficient']:.4g}"))
+    else:
+        rows.append(("sliding traction", "no gross sliding over the travel"))
+    return rows
+
+
 def _info_row(h) -> dict[str, str]:
     g, c = h.config.geometry, h.config.cohesive
     model = f"{g.model}/{g.cell}" if g.model == "lattice" else f"probe/{g.probe_symmetry}"
@@ -274,6 +292,8 @@ def _info_row(h) -> dict[str, str]:
         "mesh": mesh, "dofs": str(s.get("dofs", h.attrs.get("dofs", ""))), "steps": str(h.steps),
         "pull-off mN": f"{h.pull_off_force * 1e3:.5g}",
         "stress kPa": f"{stress * 1e3:.4g}" if stress is not None else "",
+        "traction mN": (f"{s['static_traction'] * 1e3:.5g}"
+                        if isinstance(s.get("static_traction"), float) else ""),
         "wall s": f"{s['wall_time_total']:.1f}" if "wall_time_total" in s else "",
         "end": str(s.get("reason", "running or killed")),
     }

@@ -16,7 +16,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``pillar_radius = 0.070``
         mm, > 0.
     ``pillar_height = 0.070``
-        mm, > 0.
+        mm, >= 0; 0 = no pillars, the rigid surface is the flat plane of the pillar tops (the
+        lattice's flat control, and the sliding block of the friction checks).
     ``spacing = 0.256``
         mm, > 0; its meaning is set by ``spacing_is``.
     ``spacing_is = "gap"``
@@ -27,7 +28,7 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``substrate_thickness = 0.6``
         mm, > 0; for the lattice model it must exceed ``pillar_height``.
     ``rim_fillet = 0.007``
-        mm, >= 0 and below pillar_radius and pillar_height: radius of the rounded pillar rim of
+        mm, >= 0 and below pillar_radius and pillar_height (if > 0): radius of the rounded pillar rim of
         the rigid surface (0 = sharp, as in the paper). The default, r/10 of the nominal pillar,
         converges with the mesh; the sharp rim runs on meshes down to about 1 um at the rim,
         but its pull-off rises with the resolution without converging, and finer meshes
@@ -99,7 +100,14 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``shear_ratio = 1.0``
         >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
         damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
-        Unbonded contact is always frictionless.
+        Unbonded contact is frictionless unless ``friction`` > 0.
+    ``friction = 0.0``
+        >= 0: Coulomb friction coefficient mu on contact, bonded or not (0 = frictionless, as
+        before): penalty-regularised stick/slip with the slip bound mu times the contact
+        pressure of the last accepted step (:mod:`ngrve.physics.friction`).
+    ``friction_stiffness = 0.0``
+        N/mm^3, >= 0: tangential stiffness eps_t of sticking points; 0 = the contact stiffness
+        K_c. A sticking point slips elastically by at most mu p / eps_t.
     ``table_opening = []``, ``table_traction = []``
         mm and MPa, law = "tabulated" only: e_0 = 0 < e_1 < ... < e_n and T_0 = 0, T_i >= 0,
         T_n = 0, at least three points; the traction is zero beyond e_n.
@@ -190,6 +198,17 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``speed = 0.01``
         mm/s, > 0: grip speed (the paper's 0.01 mm/s); turns grip steps into time steps for
         ``solver.method = "dynamic"`` and ``cohesive.viscosity``.
+    ``shear_travel = 0.0``
+        mm, >= 0: after the preload, move the grip sideways by this travel with the normal grip
+        held (the shear phase, :mod:`ngrve.solve.shear`); 0 = no shear phase. Needs a cell
+        without mirror planes: ``geometry.cell = "periodic"`` (lattice).
+    ``shear_direction = 0.0``
+        degrees, in [0, 360): in-plane direction of the travel, from the x axis (the direction
+        from the pillar to its first neighbour a1) towards y.
+    ``after_shear = "stop"``
+        What follows the travel: ``"stop"`` (the run ends, "sheared") | ``"pull"`` (retract and
+        pull off from the sheared state, as without shear) | ``"reverse"`` (travel back to the
+        start of the shear, then stop) | ``"reverse_pull"`` (back, then pull off).
 
 ``[solver]``
     ``method = "arclength"``
@@ -329,6 +348,7 @@ Fidelity = Literal["auto", "custom", "draft", "standard", "reference"]
 Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
 LinearMethod = Literal["auto", "direct", "krylov"]
+AfterShear = Literal["stop", "pull", "reverse", "reverse_pull"]
 
 
 class CohesivePreset(NamedTuple):
@@ -473,7 +493,7 @@ class GeometryConfig(_Section):
     model: Model = "lattice"
     cell: Cell = "wedge"
     pillar_radius: float = field(default=0.070, metadata=_above(0, "mm"))
-    pillar_height: float = field(default=0.070, metadata=_above(0, "mm"))
+    pillar_height: float = field(default=0.070, metadata=_at_least(0, "mm"))
     spacing: float = field(default=0.256, metadata=_above(0, "mm"))
     spacing_is: SpacingIs = "gap"
     substrate_thickness: float = field(default=0.6, metadata=_above(0, "mm"))
@@ -519,12 +539,15 @@ class GeometryConfig(_Section):
                 f"{min_periodic_pitch(radius):g} mm for cell = 'periodic' (the pillar must fit "
                 f"inside the rhombic cell; spacing_is = {self.spacing_is!r})",
             )
-        if self.rim_fillet >= min(radius, self.pillar_height):
+        below = min(radius, self.pillar_height) if self.pillar_height > 0 else radius
+        if self.rim_fillet >= below:
             raise ConfigError(
                 self._key("rim_fillet"),
-                f"must be below pillar_radius and pillar_height ({min(radius, self.pillar_height):g} "
-                f"mm), got {self.rim_fillet!r}",
+                f"must be below pillar_radius and pillar_height ({below:g} mm), got {self.rim_fillet!r}",
             )
+        if self.model == "probe" and self.surface == "pillars" and self.pillar_height == 0:
+            raise ConfigError(self._key("pillar_height"), 'must be > 0 mm with surface = "pillars" '
+                              '(0 is the flat: surface = "flat")')
         if lattice and self.substrate_thickness <= self.pillar_height:
             raise ConfigError(
                 self._key("substrate_thickness"),
@@ -583,6 +606,8 @@ class CohesiveConfig(_Section, BilinearOpenings):
     smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
     contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     shear_ratio: float = field(default=1.0, metadata=_at_least(0))
+    friction: float = field(default=0.0, metadata=_at_least(0))
+    friction_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     viscosity: float = field(default=0.0, metadata=_at_least(0, "N s/mm^3"))
     table_opening: tuple[float, ...] = field(default=(), metadata=_at_least(0, "mm"))
     table_traction: tuple[float, ...] = field(default=(), metadata=_at_least(0, "MPa"))
@@ -706,6 +731,9 @@ class LoadingConfig(_Section):
     indentation: float = field(default=0.0, metadata=_at_least(0, "mm"))
     max_step: float = field(default=0.002, metadata=_above(0, "mm"))
     speed: float = field(default=0.01, metadata=_above(0, "mm/s"))
+    shear_travel: float = field(default=0.0, metadata=_at_least(0, "mm"))
+    shear_direction: float = field(default=0.0, metadata=_at_least(0, "deg", below=360))
+    after_shear: AfterShear = "stop"
 
     def _check(self) -> None:
         if self.preload == 0 and self.indentation == 0:
@@ -805,9 +833,22 @@ class Config:
         if self.cohesive.viscosity > 0 and self.solver.method == "arclength":
             raise ConfigError("cohesive.viscosity", "> 0 needs solver.method = \"displacement\" or "
                               "\"dynamic\" (arc-length steps have no time), got method \"arclength\"")
+        if self.loading.shear_travel > 0:
+            self._check_shear()
         if self.solver.method == "dynamic" and self.material.density <= 0:
             raise ConfigError("material.density", "must be > 0 kg/mm^3 for solver.method = "
                               f"\"dynamic\", got {self.material.density!r}")
+
+    def _check_shear(self) -> None:
+        """A shear phase needs a cell free to move sideways: no mirror planes, no axis."""
+        g = self.geometry
+        if not (g.model == "lattice" and g.cell == "periodic"):
+            model = f"cell {g.cell!r}" if g.model == "lattice" else f"probe {g.probe_symmetry!r}"
+            raise ConfigError("loading.shear_travel", f"> 0 needs geometry.cell = \"periodic\" "
+                              f"(the {model} has mirror planes or an axis that hold it sideways)")
+        if self.solver.method == "dynamic" or self.cohesive.viscosity > 0:
+            raise ConfigError("loading.shear_travel", "> 0 needs quasi-static steps "
+                              "(solver.method = \"displacement\" or \"arclength\", no viscosity)")
 
     def probe_contact_radius(self) -> float:
         """Hertz contact radius (mm) of the probe at the indentation, or at the preload

@@ -67,7 +67,7 @@ class Simulation:
 
 def _ends_compression(rec: StepRecord, st: ProtocolState) -> bool:
     """The accepted step ``rec`` is the last of the compression (the preload or indentation)."""
-    return rec.phase == "compress" and st.phase == "retract"
+    return rec.phase == "compress" and st.phase != "compress"
 
 
 def _at_peak(rec: StepRecord, st: ProtocolState) -> bool:

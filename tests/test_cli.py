@@ -17,7 +17,7 @@ BAD_INPUT = [
     (["--set", "foo.bar=1"], "foo", "allowed"),
     (["--set", "geometry.pillar_radius=abc"], "geometry.pillar_radius", "> 0"),
     (["--set", "mesh.order=true"], "mesh.order", ">= 2"),
-    (["--set", "geometry.pillar_height=-0.07"], "geometry.pillar_height", "> 0"),
+    (["--set", "geometry.pillar_height=-0.07"], "geometry.pillar_height", ">= 0"),
     (["--set", "geometry.spacing=0.128", "--set", "geometry.spacing_is=pitch"], "geometry.spacing",
      "2 x pillar_radius"),
     (["--set", "geometry.substrate_thickness=0.05"], "geometry.substrate_thickness",

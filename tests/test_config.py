@@ -402,7 +402,7 @@ INVALID = [
     ({"solver": {"inverse": "mumps"}}, "solver.inverse", "allowed: auto, sparsecholesky, pardiso"),
     # sizes and ranges
     ({"geometry": {"pillar_radius": 0}}, "geometry.pillar_radius", "> 0 mm"),
-    ({"geometry": {"pillar_height": -0.1}}, "geometry.pillar_height", "> 0 mm"),
+    ({"geometry": {"pillar_height": -0.1}}, "geometry.pillar_height", ">= 0 mm"),  # 0 = the flat (no pillars)
     ({"geometry": {"spacing": 0}}, "geometry.spacing", "> 0 mm"),
     ({"geometry": {"substrate_thickness": 0}}, "geometry.substrate_thickness", "> 0 mm"),
     ({"geometry": {"probe_radius": 0}}, "geometry.probe_radius", "> 0 mm"),

@@ -34,7 +34,8 @@ from ngrve.lengths import cohesive_zone_length
 
 # the exponents (a, b) of length^a x modulus^b by unit; time is held fixed (quasi-static)
 UNIT_SCALING = {"mm": (1, 0), "MPa": (0, 1), "N/mm": (1, 1), "N/mm^3": (-1, 1), "N": (2, 1),
-                "mm/s": (1, 0), "N s/mm^3": (-1, 1), "kg/mm^3": (-2, 1), "": (0, 0)}
+                "mm/s": (1, 0), "N s/mm^3": (-1, 1), "kg/mm^3": (-2, 1), "deg": (0, 0),
+                "": (0, 0)}
 
 
 def paper_pressure_ratio() -> float:

@@ -1,6 +1,7 @@
 """HDF5 history of a run: written step by step, readable while it grows and after a crash.
 
-Layout of schema ``ngrve-history/0.2`` (units in each dataset's ``units`` attribute):
+Layout of schema ``ngrve-history/0.3`` (0.2 without the shear columns ``travel``,
+``tangential_force``, ``stick_area``, ``slip_area``, ``friction_dissipation``; still read) (units in each dataset's ``units`` attribute):
 
 - root attributes: ``schema``; ``ngrve_version``, ``ngsolve_version``, ``netgen_version``,
   ``h5py_version``; ``git_commit`` of the ngrve source tree ("" if not a checkout); ``host``;
@@ -68,7 +69,8 @@ import numpy as np
 from ngrve._version import __version__
 from ngrve.errors import ConfigError, NgrveError
 
-SCHEMA = "ngrve-history/0.2"
+SCHEMA = "ngrve-history/0.3"
+READABLE = ("ngrve-history/0.2", SCHEMA)  # schemas this version reads (0.3 added the shear columns)
 # snapshot arrays that only a resume from the latest snapshot needs (the values of a tangent
 # kept for reuse, ngrve.solve.linear): kept once, in resume/, for the largest step
 LATEST_ONLY = ("kept_tangent", "kept_solver")
@@ -97,6 +99,12 @@ UNITS = {
     "work_of_separation": "N mm", "tissue_stretch_preload": "1", "tissue_stretch_peak": "1",
     "tissue_mises_preload": "MPa", "tissue_mises_peak": "MPa", "contact_area_preload": "mm^2",
     "backing_contact_area_preload": "mm^2",
+    "travel": "mm", "tangential_force": "N", "stick_area": "mm^2", "slip_area": "mm^2",
+    "friction_dissipation": "N mm", "grip_travel": "mm", "friction_bound": "MPa",
+    "friction_slip": "mm", "friction_dissipated": "N/mm", "friction_sliding": "1",
+    "friction_anchor_0": "mm", "friction_anchor_1": "mm", "friction_anchor_2": "mm",
+    "static_traction": "N", "static_traction_travel": "mm", "static_friction_coefficient": "1",
+    "sliding_onset_travel": "mm", "sliding_traction": "N", "sliding_friction_coefficient": "1",
 }
 
 

@@ -21,7 +21,10 @@ import numpy as np
 from ngrve._version import __version__
 from ngrve.config import Config
 from ngrve.errors import NgrveError
-from .history import PART, SCHEMA
+from .history import PART, READABLE, SCHEMA
+
+
+SHEAR_COLUMNS = ("travel", "tangential_force", "stick_area", "slip_area", "friction_dissipation")
 
 
 class HistoryFileError(NgrveError):
@@ -258,12 +261,16 @@ def open_history(path: str | os.PathLike) -> History:
         raise HistoryFileError(f"{path}: not a readable HDF5 file ({exc})") from None
     with f:
         schema = _decode(f.attrs.get("schema", ""))
-        if schema != SCHEMA:
+        if schema not in READABLE:
             found = f"schema {schema!r}" if schema else "no ngrve schema attribute"
-            raise HistoryFileError(f"{path}: {found}; this ngrve {__version__} reads {SCHEMA!r}")
+            raise HistoryFileError(f"{path}: {found}; this ngrve {__version__} reads "
+                                   f"{' or '.join(repr(s) for s in READABLE)}")
         attrs = {k: _decode(v) for k, v in f.attrs.items()}
         config = Config.from_toml(attrs["config_toml"])
         history = {k: v[()] for k, v in f["history"].items()}
+        rows = len(next(iter(history.values()))) if history else 0
+        for name in SHEAR_COLUMNS:  # schema 0.2: no shear phase, no friction
+            history.setdefault(name, np.zeros(rows))
         if "phase" in history:
             history["phase"] = np.array([p.decode() if isinstance(p, bytes) else p
                                          for p in history["phase"]])

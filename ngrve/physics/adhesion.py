@@ -11,10 +11,16 @@ normal penalty kappa = MIRROR_PENALTY mu / h on mirror faces that are not axis-a
 axis-aligned mirrors fix one component exactly). The rate terms of :mod:`ngrve.physics.rates`
 (Newmark inertia, interface viscosity, the relaxation drag) are added where the run uses them.
 The grip face is moved rigidly: u = (0, 0, d) (3D) or (0, d) (axisymmetric), d in mm, positive
-away from the rigid surface. Axisymmetric integrals carry 2 pi r.
+away from the rigid surface; in a shear phase also sideways, u = (t cos theta, t sin theta, d)
+with the travel t (mm) in the direction theta (``loading.shear_direction``). Axisymmetric
+integrals carry 2 pi r. With ``cohesive.friction`` > 0 the interface potential adds the
+friction potential phi_f of :mod:`ngrve.physics.friction` (its own form term: without
+friction the forms are those of a run before friction existed).
 
 The force on the grip, F = <R(u), e_grip> (the residual tested with the indicator of the grip
-DOFs of the pulling component, N), is tensile positive; divided by the pillars the cell holds it
+DOFs of the pulling component, N), is tensile positive; the tangential force F_t = <R(u), e_t>
+(e_t: the grip DOFs of the in-plane components, weighted cos theta, sin theta) is the force that
+drives the grip along the travel, positive where it resists the travel; divided by the pillars the cell holds it
 is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
 
 The problem composes its parts and owns none of their concerns: the field and bulk
@@ -40,6 +46,7 @@ from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk
 from ngrve.meshing import MeshedModel
 from ngrve.physics.surfaces import rigid_surface
 
+from .friction import CoulombFriction
 from .interface import Interface, interface_rule_order
 from .rates import InterfaceDrag, InterfaceViscosity, Newmark
 
@@ -147,6 +154,8 @@ class AdhesionProblem:
                                                         config.mesh.interface_order))
         self.law = self.interface.law
         self.rules = self.interface.rules
+        self.friction = (CoulombFriction(self.interface, c.friction, c.friction_stiffness or K_c)
+                         if c.friction > 0 else None)
         self.drag = InterfaceDrag(self.interface)
         self.newmark = (Newmark(self.field, config.material.density, config.solver.newmark_gamma,
                                 config.loading.speed, self.pull)
@@ -157,6 +166,14 @@ class AdhesionProblem:
         self.grip_indicator = ng.GridFunction(self.field.space)
         self.grip_indicator.components[self.pull].Set(1, definedon=mesh.Boundaries(GRIP))
         self.grip_displacement = 0.0
+        theta = math.radians(config.loading.shear_direction)
+        self.shear_direction = (math.cos(theta), math.sin(theta))
+        self.travel = 0.0  # mm, sideways grip displacement along shear_direction
+        self.travel_indicator = None
+        if not self.axisymmetric:
+            self.travel_indicator = ng.GridFunction(self.field.space)
+            for k, c_k in enumerate(self.shear_direction):
+                self.travel_indicator.components[k].Set(c_k, definedon=mesh.Boundaries(GRIP))
         self._residual = self.field.gfu.vec.CreateVector()
 
     # --- set-up ----------------------------------------------------------------------------
@@ -173,6 +190,11 @@ class AdhesionProblem:
             self.config.solver.compile, f.ndof, self.model.mesh.dim)
         form += ng.Variation(bulk * ng.dx)
         form += ng.Variation(interface * ds)
+        interface_density = weight * phi
+        if self.friction is not None:
+            friction = weight * self.friction.potential(u)
+            form += ng.Variation(friction.Compile() * ds)
+            interface_density = interface_density + friction
         if self.newmark is not None:
             form += ng.Variation(self.newmark.energy(u).Compile() * ng.dx)
         if self.viscosity is not None:
@@ -182,7 +204,7 @@ class AdhesionProblem:
             un = sum(ni * ui for ni, ui in zip(normal, u))
             form += ng.Variation((0.5 * kappa * weight * un * un).Compile()
                                  * ng.ds(definedon=self.model.mesh.Boundaries(name)))
-        return form, Energies(f, self.material, bulk, (weight * phi).Compile(), ds)
+        return form, Energies(f, self.material, bulk, interface_density.Compile(), ds)
 
     def scales(self) -> dict[int, float]:
         """The force scale (N) of the displacement components and the volume scale (mm^3) of
@@ -244,6 +266,9 @@ class AdhesionProblem:
         if predictor == "free":
             gfu.vec[:] = 0.0
             gfu.components[self.pull].vec.data = d * self._ones_pull()
+            if self.travel != 0.0:  # the substrate translated with the sheared grip
+                for k, c_k in enumerate(self.shear_direction):
+                    gfu.components[k].vec.data = (self.travel * c_k) * self._ones(k)
         elif predictor == "rigid":
             gfu.components[self.pull].vec.data += (d - self.grip_displacement) * self._ones_pull()
         else:
@@ -260,9 +285,20 @@ class AdhesionProblem:
         increment.data = target.vec - gfu.vec
         return increment
 
+    def travel_increment(self, t: float):
+        """The change of the coefficient vector that moves the grip DOFs sideways to the travel
+        t (mm) along the shear direction (zero elsewhere)."""
+        gfu = self.field.gfu
+        increment = gfu.vec.CreateVector()
+        increment.data = (t - self.travel) * self.travel_indicator.vec
+        return increment
+
     def _ones_pull(self):
-        ones = self.field.gfu.components[self.pull].vec.CreateVector()
-        one = ng.GridFunction(self.field.gfu.components[self.pull].space)
+        return self._ones(self.pull)
+
+    def _ones(self, k: int):
+        ones = self.field.gfu.components[k].vec.CreateVector()
+        one = ng.GridFunction(self.field.gfu.components[k].space)
         one.Set(1.0)
         ones.data = one.vec
         return ones
@@ -281,6 +317,19 @@ class AdhesionProblem:
         """Force per pillar (lattice) or on the whole probe (probe), N."""
         return self.force() / self.fraction
 
+    def forces_per_unit(self) -> tuple[float, float]:
+        """(normal F, tangential F_t) per pillar / per probe (N) from one residual."""
+        self.form.Apply(self.field.gfu.vec, self._residual)
+        normal = ng.InnerProduct(self._residual, self.grip_indicator.vec)
+        if self.travel_indicator is None:
+            return normal / self.fraction, 0.0
+        return (normal / self.fraction,
+                ng.InnerProduct(self._residual, self.travel_indicator.vec) / self.fraction)
+
+    def friction_state(self):
+        """The friction figures of the last accepted state (:class:`FrictionState`), or None."""
+        return self.friction.state() if self.friction is not None else None
+
     def state(self):
         """The interface figures of the current state (:class:`InterfaceState`)."""
         return self.interface.state()
@@ -293,11 +342,13 @@ class AdhesionProblem:
         if self.viscosity is not None:
             self.viscosity.commit()
         self.interface.commit()
+        if self.friction is not None:
+            self.friction.commit()
 
     # --- checkpoints -------------------------------------------------------------------------
     def _history_fields(self) -> dict:
         fields = dict(self.interface.history.fields())
-        for term in (self.newmark, self.viscosity):
+        for term in (self.newmark, self.viscosity, self.friction):
             if term is not None:
                 fields.update(term.fields())
         return fields
@@ -307,6 +358,8 @@ class AdhesionProblem:
         grip displacement and the per-quadrature-point history."""
         out = {"solution": self.field.gfu.vec.FV().NumPy().copy(),
                "grip_displacement": np.array(self.grip_displacement)}
+        if self.travel != 0.0:
+            out["grip_travel"] = np.array(self.travel)
         for name, gf in self._history_fields().items():
             out[name] = gf.vec.FV().NumPy().copy()
         return out
@@ -326,6 +379,7 @@ class AdhesionProblem:
                                  f"needs {vec.size} (different mesh or order?)")
             vec.FV().NumPy()[:] = values
         self.grip_displacement = float(np.asarray(data["grip_displacement"]))
+        self.travel = float(np.asarray(data["grip_travel"])) if "grip_travel" in data else 0.0
         if older:
             self.interface.remember()
         elif "entry_side" not in data:
@@ -334,9 +388,9 @@ class AdhesionProblem:
     def save(self):
         vec = self.field.gfu.vec.CreateVector()
         vec.data = self.field.gfu.vec
-        return vec, self.grip_displacement
+        return vec, self.grip_displacement, self.travel
 
     def restore(self, saved) -> None:
-        vec, d = saved
+        vec, d, t = saved
         self.field.gfu.vec.data = vec
-        self.grip_displacement = d
+        self.grip_displacement, self.travel = d, t

@@ -295,6 +295,16 @@ def contact_potential(law, delta, penalty: float):
     return penalty * ramp_potential(-delta - ec, ec)
 
 
+def contact_pressure(law, delta, penalty: float):
+    """The contact pressure p = -d(contact potential)/d delta (MPa, compressive positive) of
+    :func:`contact_potential`: K_c R_ec(-delta - ec), or the table's p(x)."""
+    ec = CONTACT_ROUNDING * law.eps
+    if getattr(law, "pressures", ()):
+        knots = (0.0,) + tuple(law.penetrations[:-1])
+        return _ramp_sum(-delta - ec, knots, law.pressure_slopes(), ec, False)
+    return penalty * ramp(-delta - ec, ec)
+
+
 def interface_potential(law, delta, slip2, m, bonded, penalty: float, shear_ratio: float):
     """phi(delta, s; m, b) of the module docstring; ``m`` and ``bonded`` are history fields."""
     e = effective_separation(delta, slip2, shear_ratio, law)

@@ -135,7 +135,9 @@ def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
             st.d_min, st.f_min = st.d, st.force
         reached = (st.d <= -cfg.indentation + 1e-12 if cfg.indentation > 0
                    else st.force <= -cfg.preload * (1 - PRELOAD_TOL))
-        if reached:
+        if reached and cfg.shear_travel > 0:
+            st.phase, st.step = "shear", pr.max_step * FIRST_STEP
+        elif reached:
             st.phase = "retract"
             st.step = abs(st.step)
     else:

@@ -31,6 +31,9 @@ Phases (:attr:`ProtocolState.stage`), each one kind of step:
   lands on the stress-free substrate exactly.
   Displacement control jumps too, where its steps collapse below ``min_step`` on the retract
   branch;
+- ``shear`` and ``reverse`` (``loading.shear_travel`` > 0): after the preload, the grip moves
+  sideways by the travel and, where asked, back, the normal grip held (:mod:`ngrve.solve.shear`);
+  then the run stops ("sheared") or retracts as above (``loading.after_shear``);
 - ``done``: separated, or stopped with a reason.
 
 The steps of each phase, and the step control (cuts, the opening-change bound, growth), are in
@@ -40,8 +43,9 @@ The steps of each phase, and the step control (cuts, the opening-change bound, g
 Every step is accepted on one path (:meth:`Protocol.accept`: commit the interface history,
 record the step, update the peak), after which the phase decides what comes next. The external
 work done by the grip, W = int F dd (N mm per pillar / per probe), is integrated by the
-trapezoidal rule over accepted steps; with the bulk elastic energy, the interface potential and
-the dissipated cohesive energy it closes the energy balance of a path without jumps.
+trapezoidal rule over accepted steps, with the tangential work int F_t dt of a shear phase; with
+the bulk elastic energy, the interface potential (friction's included) and the dissipated
+cohesive and frictional energies it closes the energy balance of a path without jumps.
 
 All loop state is in :class:`ProtocolState`, a flat record of numbers, and the arrays of
 :meth:`Protocol.checkpoint` (problem, path constraint, kept tangent): a run checkpointed after
@@ -58,7 +62,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
-from . import phases
+from . import phases, shear
 from .arclength import path_constraint
 from .phases import FIRST_STEP, PAST_PEAK, STEP_TARGET  # noqa: F401 (PAST_PEAK: the studies' import)
 from .profile import Profile
@@ -100,6 +104,11 @@ class StepRecord:
     kinetic_energy: float = 0.0  # N mm, 1/2 rho int |v|^2 (solver.method = "dynamic")
     viscous_energy: float = 0.0  # N mm, dissipated by the interface viscosity since first contact
     lowest_z: float = math.nan   # mm, lowest point of the substrate's interface face (tops at z = 0)
+    travel: float = 0.0          # mm, sideways grip displacement along loading.shear_direction
+    tangential_force: float = 0.0  # N per pillar / per probe, along the travel, resisting it positive
+    stick_area: float = 0.0      # mm^2 per pillar / per probe: in contact and sticking (friction)
+    slip_area: float = 0.0       # mm^2 per pillar / per probe: in contact and slipping
+    friction_dissipation: float = 0.0  # N mm per pillar / per probe, since first contact
 
 
 @dataclass
@@ -108,7 +117,7 @@ class ProtocolState:
     Fields added after schema 0.2 was first written have defaults that reproduce the older
     behaviour on resume."""
 
-    phase: str = "compress"        # direction of the grip: "compress" | "retract"
+    phase: str = "compress"        # the grip's motion: "compress" | "retract" | "shear" | "reverse"
     d: float = 0.0                 # mm, grip displacement of the last accepted step
     force: float = 0.0             # N per unit
     step: float = 0.0              # mm, next step (signed)
@@ -131,12 +140,15 @@ class ProtocolState:
     jump_attempts: list = field(default_factory=list)  # predictors still to try in a jump
     reason: str = ""               # why the run ended ("" while it goes on)
     separation: float = math.nan   # mm, grip displacement at separation
+    travel: float = 0.0            # mm, sideways grip displacement of the last accepted step
+    tangential_force: float = 0.0  # N per unit, of the last accepted step
     # wall time (s) by phase and kind of work, and tries and accepted steps by phase
     profile: dict = field(default_factory=dict)
 
     @property
     def stage(self) -> str:
-        """The phase of the next step: compress | retract | follow | jump | done."""
+        """The phase of the next step: compress | shear | reverse | retract | follow | jump |
+        done."""
         if self.reason:
             return "done"
         if self.jump_attempts:
@@ -160,11 +172,13 @@ class RunResult:
     wall_time: float
     history: list[StepRecord] = field(repr=False)
     profile: dict = field(default_factory=dict, repr=False)  # see Protocol.profile
+    traction: dict = field(default_factory=dict)  # shear figures (ngrve.solve.shear.traction_summary)
 
     def summary(self) -> dict:
         d = asdict(self)
         d.pop("history")
         d.pop("profile")
+        d.update(d.pop("traction"))
         return d
 
 
@@ -250,7 +264,8 @@ class Protocol:
         st = self.st
         self._t0 = time.perf_counter()
         steps = {"compress": phases.displacement, "retract": phases.displacement,
-                 "jump": phases.displacement, "follow": phases.follow}
+                 "jump": phases.displacement, "follow": phases.follow,
+                 "shear": shear.step, "reverse": shear.step}
         while st.stage != "done":
             if len(self.history) >= MAX_STEPS:
                 st.reason = f"step limit {MAX_STEPS} reached"
@@ -264,13 +279,14 @@ class Protocol:
             self.timing.run_try(stage, one_try)
         st.elapsed += time.perf_counter() - self._t0
         return RunResult(
-            completed=st.reason == "separated", reason=st.reason,
+            completed=st.reason in ("separated", shear.SHEARED), reason=st.reason,
             pull_off_force=st.peak_f, pull_off_displacement=st.peak_d,
             max_compression_force=st.f_min, max_compression_displacement=st.d_min,
             separation_displacement=st.separation, steps=len(self.history),
             rejected_steps=st.rejected, newton_iterations=st.newton_iterations,
             factorizations=st.factorizations, wall_time=st.elapsed, history=self.history,
-            profile=self.timing.table())
+            profile=self.timing.table(),
+            traction=shear.traction_summary(self.history) if self.loading.shear_travel > 0 else {})
 
     # --- what the phases share ---------------------------------------------------------------
     def checked(self, result):
@@ -333,25 +349,36 @@ class Protocol:
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow
 
-    def accept(self, result, d_new: float, f_new: float, jump: bool):
+    def accept(self, result, d_new: float, f_new: float, jump: bool,
+               travel: float | None = None, tangential_force: float = 0.0):
         """Accept the converged state: commit the interface history, record the step, update
-        the peak. Returns (record, interface figures of the committed step)."""
+        the peak. ``travel`` and ``tangential_force``: of a shear step (default: the travel
+        unchanged; a run with a shear phase measures the tangential force of every step).
+        Returns (record, interface figures of the committed step)."""
         st, p = self.st, self.problem
+        t_new = st.travel if travel is None else travel
+        if travel is None and self.loading.shear_travel > 0:
+            tangential_force = p.forces_per_unit()[1]
         with self.timing.clock():
             p.commit()
             figures = p.state()  # of the committed state (damage includes this step)
             elastic, interface = p.energies()
             kinetic, lowest = p.kinetic_energy(), p.lowest_z()
-        st.external_work += 0.5 * (st.force + f_new) * (d_new - st.d)
+            friction = p.friction_state()
+        st.external_work += (0.5 * (st.force + f_new) * (d_new - st.d)
+                             + 0.5 * (st.tangential_force + tangential_force) * (t_new - st.travel))
         u = self.per_unit
+        sliding = ((friction.stick_area * u, friction.slip_area * u, friction.dissipated_energy * u)
+                   if friction is not None else (0.0, 0.0, 0.0))
         rec = StepRecord(len(self.history), st.phase, d_new, f_new, st.step, result.iterations,
                          result.factorizations, result.residual,
                          st.elapsed + time.perf_counter() - self._t0, figures.contact_area * u,
                          figures.bonded_area * u, figures.damaged_area * u, figures.dissipated_energy * u,
                          elastic * u, interface * u, st.external_work, jump,
-                         kinetic * u, st.viscous_energy, lowest)
+                         kinetic * u, st.viscous_energy, lowest, t_new, tangential_force, *sliding)
         self.history.append(rec)
         st.d, st.force, st.steps = d_new, f_new, len(self.history)
+        st.travel, st.tangential_force = t_new, tangential_force
         if self.callback is not None:
             self.callback(rec)
         if st.force > st.peak_f:

@@ -57,13 +57,25 @@ class Solver:
         if predictor != "tangent":
             p.move_grip(d, predictor)
             return
-        increment = p.grip_increment(d)
+        self._predict(p.grip_increment(d))
+        p.grip_displacement = d
+
+    def set_travel(self, t: float) -> None:
+        """Move the grip sideways to the travel t (mm, along ``loading.shear_direction``), the
+        rest of the body along the tangent predictor."""
+        p = self.problem
+        self._predict(p.travel_increment(t))
+        p.travel = t
+
+    def _predict(self, increment) -> None:
+        """Move the grip DOFs by ``increment`` and the free DOFs along the tangent of the path
+        (:func:`ngrve.solve.newton.predict`; the grip step alone where it fails)."""
+        p = self.problem
         vec = p.field.gfu.vec
         before = self.linear.factorizations
         if not predict(p.form, vec, p.free, increment, self.linear, self.options.krylov):
             vec.data += increment
         self._pending += self.linear.factorizations - before
-        p.grip_displacement = d
 
     def _counted(self, result: NewtonResult) -> NewtonResult:
         """``result`` with the factorisations of the predictors since the last solve added."""

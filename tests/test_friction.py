@@ -1,0 +1,229 @@
+"""Coulomb friction and the shear phase (issue 30) against the sliding block's exact solution.
+
+The sliding block: the periodic one-pillar cell with pillar_height = 0 (the rigid surface is the
+flat plane z = 0), no adhesion, friction mu. Pressed by the preload, the incompressible layer
+cannot thin (its sides are periodic): the contact pressure is uniform, p = F_n / A. Moved
+sideways by t with the normal grip held, it sticks while the tangential force
+    F_t = A t / (H / mu_s + 1 / eps_t)
+(the layer in simple shear, exact for neo-Hookean, in series with the stick stiffness eps_t)
+is below mu F_n, and then slides at F_t = mu F_n. Units: mm, N, MPa.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from ngrve.config import load_config
+from ngrve.errors import ConfigError
+from ngrve.io.results import open_history
+from ngrve.physics.friction import friction_potential
+from ngrve.simulate import resume, simulate
+from ngrve.solve.shear import traction_summary
+
+pytestmark = pytest.mark.xdist_group("friction")
+
+MU = 0.5
+BLOCK = ["geometry.cell=periodic", "geometry.pillar_height=0", "cohesive.activation=none",
+         f"cohesive.friction={MU}", "loading.shear_travel=0.07", "mesh.fidelity=custom",
+         "mesh.elements_per_radius=2", "solver.method=displacement", "solver.threads=1",
+         "output.snapshot_every=5"]
+
+
+@pytest.fixture(scope="module")
+def block(tmp_path_factory):
+    path = tmp_path_factory.mktemp("block") / "block.h5"
+    sim = simulate(load_config(None, BLOCK), str(path))
+    assert sim.result.completed and sim.result.reason == "sheared", sim.result.reason
+    return path, sim
+
+
+def test_potential_is_the_return_map():
+    """phi_f: eps |v|^2 / 2 up to |v| = tau / eps, then tau |v| - tau^2 / (2 eps), C1 there, its
+    slope (the traction) eps |v| below and tau beyond; zero bound gives no traction."""
+    eps, tau = 50.0, 4e-4
+    limit = tau / eps
+    v = np.array([0.5, 1.0 - 1e-9, 1.0 + 1e-9, 3.0]) * limit
+    phi = friction_potential(v * v, tau, eps)
+    assert phi[0] == pytest.approx(0.5 * eps * v[0] ** 2, rel=1e-12)
+    assert phi[3] == pytest.approx(tau * v[3] - tau**2 / (2 * eps), rel=1e-9)
+    assert phi[1] == pytest.approx(phi[2], rel=1e-7)
+    h = 1e-6 * limit
+    slope = [(friction_potential((x + h) ** 2, tau, eps) - friction_potential((x - h) ** 2, tau, eps))
+             / (2 * h) for x in (0.5 * limit, 3 * limit)]
+    assert slope[0] == pytest.approx(eps * 0.5 * limit, rel=1e-6)
+    assert slope[1] == pytest.approx(tau, rel=1e-6)
+    assert float(friction_potential(np.array(1e-4), 0.0, eps)) == 0.0
+
+
+def test_sliding_block_sticks_then_slides_at_mu_fn(block):
+    """Stick: F_t linear in t with the series stiffness to 1e-3 (the layer's shear is exact; the
+    stick spring is the contact stiffness); slide: F_t = mu F_n to 1e-8, the whole contact
+    slipping; the onset at t* = mu F_n / k within one step."""
+    _, sim = block
+    r = sim.result
+    config = sim.config
+    area = config.geometry.cell_area
+    H = config.geometry.substrate_thickness
+    mu_s = config.material.shear_modulus
+    eps = sim.problem.friction.stiffness
+    k = area / (H / mu_s + 1 / eps)
+    shear = [rec for rec in r.history if rec.phase == "shear"]
+    f_n = -shear[0].force
+    assert f_n == pytest.approx(config.loading.preload, rel=0.02)
+    stick = [rec for rec in shear if rec.slip_area == 0]
+    slide = [rec for rec in shear if rec.stick_area == 0 and rec.slip_area > 0]
+    assert len(stick) >= 10 and len(slide) >= 5
+    for rec in stick:
+        assert rec.tangential_force == pytest.approx(k * rec.travel, rel=1e-3)
+        assert rec.tangential_force < MU * f_n
+        assert rec.stick_area == pytest.approx(area, rel=1e-9)
+    for rec in slide:
+        assert rec.tangential_force / -rec.force == pytest.approx(MU, rel=1e-8)
+        assert rec.slip_area == pytest.approx(area, rel=1e-9)
+    onset = MU * f_n / k
+    assert stick[-1].travel < onset <= slide[0].travel
+    assert slide[0].travel - stick[-1].travel <= config.loading.max_step * (1 + 1e-9)
+    t = r.traction
+    assert t["sliding_friction_coefficient"] == pytest.approx(MU, rel=1e-8)
+    assert t["static_traction"] == pytest.approx(MU * f_n, rel=1e-8)
+    assert t["sliding_onset_travel"] == slide[0].travel
+
+
+def test_sliding_block_energy_balance(block):
+    """Step by step over the travel, the work of the grip = the change of stored elastic and
+    interface energy + the frictional dissipation, to 1e-6 of the step's work, for every step
+    that sticks or slides throughout (there the trapezoidal work is exact: F_t linear in t
+    while sticking, constant while sliding; the one step of the onset is neither); the
+    dissipation grows by mu F_n per unit slip of the sliding steps."""
+    _, sim = block
+    h = sim.result.history
+
+    def stored(rec):
+        return rec.elastic_energy + rec.interface_energy + rec.friction_dissipation
+
+    def state(rec):
+        return "slide" if rec.stick_area == 0 and rec.slip_area > 0 else "stick"
+
+    checked = 0
+    for a, b in zip(h, h[1:]):
+        if b.phase != "shear" or state(a) != state(b):
+            continue
+        work = b.external_work - a.external_work
+        assert stored(b) - stored(a) == pytest.approx(work, rel=1e-6)
+        checked += 1
+    assert checked >= 25
+    slide = [rec for rec in h if rec.phase == "shear" and state(rec) == "slide"]
+    a, b = slide[1], slide[-1]
+    assert (b.friction_dissipation - a.friction_dissipation) == pytest.approx(
+        MU * -a.force * (b.travel - a.travel), rel=1e-6)
+
+
+def test_shear_direction_of_an_isotropic_flat(block):
+    """The flat is isotropic: sliding at 90 degrees gives the same traction curve (to 1e-6 of
+    mu F_n; the periodic cell's mesh is not symmetric under the rotation)."""
+    _, sim = block
+    turned = simulate(load_config(None, BLOCK + ["loading.shear_direction=90",
+                                                  "loading.shear_travel=0.03"]), "").result
+    scale = MU * -sim.result.history[-1].force
+    ref = {round(rec.travel, 12): rec.tangential_force for rec in sim.result.history
+           if rec.phase == "shear"}
+    pairs = [(ref[round(rec.travel, 12)], rec.tangential_force) for rec in turned.history
+             if rec.phase == "shear" and round(rec.travel, 12) in ref]
+    assert len(pairs) >= 10
+    for a, b in pairs:
+        assert b == pytest.approx(a, abs=1e-6 * scale)
+
+
+def test_history_and_summary_carry_the_traction(block):
+    """The history columns (with units), the summary figures and ngrve info."""
+    path, sim = block
+    h = open_history(path)
+    assert h.schema == "ngrve-history/0.3"
+    for name, unit in (("travel", "mm"), ("tangential_force", "N"), ("stick_area", "mm^2"),
+                       ("slip_area", "mm^2"), ("friction_dissipation", "N mm")):
+        assert name in h.history
+    np.testing.assert_array_equal(h.history["tangential_force"],
+                                  [r.tangential_force for r in sim.result.history])
+    assert h.summary["sliding_friction_coefficient"] == pytest.approx(MU, rel=1e-8)
+    assert traction_summary(sim.result.history) == sim.result.traction
+    assert math.isnan(traction_summary([])["static_traction"])
+
+
+def test_resume_mid_shear_is_bit_identical(block, tmp_path):
+    """A run stopped in the shear phase (anchors, bounds and slip are checkpointed) and resumed
+    from its last snapshot retraces the uninterrupted one to the last bit (one thread)."""
+    _, sim = block
+    whole = sim.result
+    sliding = next(r.step for r in whole.history if r.slip_area > 0)
+
+    class Stop(Exception):
+        pass
+
+    def stop(rec):
+        if rec.step >= sliding + 3:
+            raise Stop
+
+    out = tmp_path / "cut.h5"
+    with pytest.raises(Stop):
+        simulate(load_config(None, BLOCK), str(out), callback=stop)
+    again = resume(out).result
+    for name in ("travel", "tangential_force", "force", "slip_area", "friction_dissipation",
+                 "newton_iterations"):
+        np.testing.assert_array_equal([getattr(r, name) for r in again.history],
+                                      [getattr(r, name) for r in whole.history], err_msg=name)
+    assert again.traction == whole.traction
+
+
+def test_reverse_and_pull_after_shear(block):
+    """Travel 0.06 mm there (sliding from 0.054) and back: the way back sticks throughout (its
+    stick range is 2 mu F_n / k = 0.108 mm), so F_t falls with the stick stiffness k from mu F_n
+    to mu F_n - k t_max at t = 0 (to 1e-3 of mu F_n), the residual tangential force of the
+    hysteresis; the run then pulls off and separates."""
+    _, whole = block
+    sim = simulate(load_config(None, BLOCK + ["loading.shear_travel=0.06",
+                                              "loading.after_shear=reverse_pull"]), "")
+    r = sim.result
+    assert r.reason == "separated", r.reason
+    phases = [rec.phase for rec in r.history]
+    assert phases.index("reverse") < phases.index("retract")
+    back = [rec for rec in r.history if rec.phase == "reverse"]
+    assert all(rec.slip_area == 0 for rec in back)
+    assert back[-1].travel == 0.0
+    config = sim.config
+    k = config.geometry.cell_area / (config.geometry.substrate_thickness / config.material.shear_modulus
+                                     + 1 / sim.problem.friction.stiffness)
+    limit = MU * -back[-1].force
+    assert back[-1].tangential_force == pytest.approx(limit - k * 0.06, abs=1e-3 * limit)
+    assert back[-1].tangential_force < 0
+
+
+@pytest.mark.parametrize("overrides, key", [
+    (["loading.shear_travel=0.01"], "loading.shear_travel"),  # the wedge has mirror planes
+    (["geometry.cell=axisym", "loading.shear_travel=0.01"], "loading.shear_travel"),
+    (["geometry.cell=periodic", "loading.shear_travel=0.01", "solver.method=dynamic"],
+     "loading.shear_travel"),
+    (["cohesive.friction=-0.1"], "cohesive.friction"),
+    (["loading.shear_direction=360"], "loading.shear_direction"),
+    (["loading.after_shear=slide"], "loading.after_shear"),
+    (["geometry.model=probe", "geometry.surface=pillars", "geometry.probe_symmetry=sector",
+      "geometry.pillar_height=0"], "geometry.pillar_height"),
+])
+def test_bad_shear_input_names_the_key(overrides, key):
+    with pytest.raises(ConfigError) as err:
+        load_config(None, overrides)
+    assert err.value.key == key, str(err.value)
+
+
+def test_flat_lattice_surface_is_the_plane():
+    """pillar_height = 0: the gap is z everywhere above the plane (over a pillar and between)."""
+    import ngsolve as ng
+
+    from ngrve.physics.surfaces import rigid_surface
+
+    config = load_config(None, ["geometry.cell=periodic", "geometry.pillar_height=0"])
+    surface = rigid_surface(config)
+    mesh = ng.Mesh(ng.unit_cube.GenerateMesh(maxh=0.5))
+    for x, y, z in ((0.0, 0.0, 0.01), (0.1, 0.05, 0.002), (0.13, 0.0, 0.03)):
+        g = surface.gap(ng.CF(x), ng.CF(y), ng.CF(z))
+        assert g(mesh(0.5, 0.5, 0.5)) == pytest.approx(z, abs=1e-12)
