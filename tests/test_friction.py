@@ -227,3 +227,36 @@ def test_flat_lattice_surface_is_the_plane():
     for x, y, z in ((0.0, 0.0, 0.01), (0.1, 0.05, 0.002), (0.13, 0.0, 0.03)):
         g = surface.gap(ng.CF(x), ng.CF(y), ng.CF(z))
         assert g(mesh(0.5, 0.5, 0.5)) == pytest.approx(z, abs=1e-12)
+
+
+def test_traction_parts_sum_to_the_tangential_force(block):
+    """F_t = friction + contact + cohesive (the interface's reaction to a rigid translation), to
+    1e-6 of mu F_n at every step of the travel; on the flat without adhesion it is all friction
+    (the contact normal is vertical: no interlocking)."""
+    _, sim = block
+    shear = [rec for rec in sim.result.history if rec.phase == "shear"]
+    scale = MU * -shear[-1].force
+    for rec in shear:
+        total = rec.traction_friction + rec.traction_contact + rec.traction_cohesive
+        assert total == pytest.approx(rec.tangential_force, abs=1e-6 * scale)
+        assert abs(rec.traction_contact) <= 1e-9 * scale and rec.traction_cohesive == 0.0
+
+
+def test_pillared_cell_traction_splits_into_three_parts():
+    """The periodic one-pillar cell (czm3, mu = 0.3, 3 el/r, 6670 DOFs) sheared by 0.01 mm:
+    friction, the contact pressure on the rim (interlocking) and the cohesive shear of the bonded
+    top all carry part of F_t, and they sum to it to the Newton tolerance (measured at most
+    1.3e-12 N, against F_t = 1.8e-5 N at 0.02 mm, split 79% / 6% / 15%)."""
+    sim = simulate(load_config(None, ["geometry.cell=periodic", "cohesive.friction=0.3",
+                                      "loading.shear_travel=0.01", "mesh.fidelity=custom",
+                                      "mesh.elements_per_radius=3", "solver.threads=1"]), "")
+    shear = [rec for rec in sim.result.history if rec.phase == "shear"]
+    assert sim.result.reason == "sheared" and len(shear) >= 5
+    # equilibrium holds to the Newton tolerance on the force scale (the preload here): x 10
+    tol = 10 * sim.config.solver.newton_tol * sim.config.loading.preload
+    for rec in shear:
+        parts = (rec.traction_friction, rec.traction_contact, rec.traction_cohesive)
+        assert sum(parts) == pytest.approx(rec.tangential_force, abs=tol)
+    last = shear[-1]
+    assert last.traction_friction > 0 and last.traction_cohesive > 0
+    assert abs(last.traction_contact) > 1e-3 * last.tangential_force

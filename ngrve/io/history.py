@@ -1,7 +1,9 @@
 """HDF5 history of a run: written step by step, readable while it grows and after a crash.
 
-Layout of schema ``ngrve-history/0.3`` (0.2 without the shear columns ``travel``,
-``tangential_force``, ``stick_area``, ``slip_area``, ``friction_dissipation``; still read) (units in each dataset's ``units`` attribute):
+Layout of schema ``ngrve-history/0.3`` (units in each dataset's ``units`` attribute; schema 0.2,
+still read, has no shear columns: ``travel``, ``tangential_force``, ``stick_area``,
+``slip_area``, ``friction_dissipation``, ``traction_friction``, ``traction_contact``,
+``traction_cohesive``, read as zeros):
 
 - root attributes: ``schema``; ``ngrve_version``, ``ngsolve_version``, ``netgen_version``,
   ``h5py_version``; ``git_commit`` of the ngrve source tree ("" if not a checkout); ``host``;
@@ -100,7 +102,8 @@ UNITS = {
     "tissue_mises_preload": "MPa", "tissue_mises_peak": "MPa", "contact_area_preload": "mm^2",
     "backing_contact_area_preload": "mm^2",
     "travel": "mm", "tangential_force": "N", "stick_area": "mm^2", "slip_area": "mm^2",
-    "friction_dissipation": "N mm", "grip_travel": "mm", "friction_bound": "MPa",
+    "friction_dissipation": "N mm", "traction_friction": "N", "traction_contact": "N",
+    "traction_cohesive": "N", "grip_travel": "mm", "friction_bound": "MPa",
     "friction_slip": "mm", "friction_dissipated": "N/mm", "friction_sliding": "1",
     "friction_anchor_0": "mm", "friction_anchor_1": "mm", "friction_anchor_2": "mm",
     "static_traction": "N", "static_traction_travel": "mm", "static_friction_coefficient": "1",

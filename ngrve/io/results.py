@@ -24,7 +24,8 @@ from ngrve.errors import NgrveError
 from .history import PART, READABLE, SCHEMA
 
 
-SHEAR_COLUMNS = ("travel", "tangential_force", "stick_area", "slip_area", "friction_dissipation")
+SHEAR_COLUMNS = ("travel", "tangential_force", "stick_area", "slip_area", "friction_dissipation",
+                 "traction_friction", "traction_contact", "traction_cohesive")
 
 
 class HistoryFileError(NgrveError):

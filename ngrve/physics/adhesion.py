@@ -20,7 +20,16 @@ friction the forms are those of a run before friction existed).
 The force on the grip, F = <R(u), e_grip> (the residual tested with the indicator of the grip
 DOFs of the pulling component, N), is tensile positive; the tangential force F_t = <R(u), e_t>
 (e_t: the grip DOFs of the in-plane components, weighted cos theta, sin theta) is the force that
-drives the grip along the travel, positive where it resists the travel; divided by the pillars the cell holds it
+drives the grip along the travel, positive where it resists the travel. At equilibrium it is the
+interface's reaction to a rigid translation e of the whole body along the travel (the bulk
+energy does not change under it), F_t = <R_interface(u), e>, which splits the interface
+potential into its parts (:meth:`AdhesionProblem.traction_parts`):
+    F_t = F_friction + F_contact + F_cohesive
+friction (tangential tractions on contact, pillar tops and wherever the substrate touches),
+contact (the frictionless normal pressure, whose normal has an in-plane part only on the side
+walls and rims: the interlocking of substrate bulged between the pillars) and the cohesive
+traction of bonded points (their shear, and their opening on inclined faces); the sum equals
+F_t to the Newton tolerance; divided by the pillars the cell holds it
 is the force per pillar (lattice), times 1/fraction the force on the whole probe (probe).
 
 The problem composes its parts and owns none of their concerns: the field and bulk
@@ -39,7 +48,7 @@ import numpy as np
 
 from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
-from ngrve.physics.cohesive import make_law
+from ngrve.physics.cohesive import contact_potential, damage_potential, effective_separation, make_law
 from ngrve.config import Config
 from ngrve.physics.compiled import energies_for
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk_request
@@ -175,6 +184,7 @@ class AdhesionProblem:
             for k, c_k in enumerate(self.shear_direction):
                 self.travel_indicator.components[k].Set(c_k, definedon=mesh.Boundaries(GRIP))
         self._residual = self.field.gfu.vec.CreateVector()
+        self._parts = None  # the forms of traction_parts, made on first use
 
     # --- set-up ----------------------------------------------------------------------------
     def _forms(self, h: float):
@@ -325,6 +335,36 @@ class AdhesionProblem:
             return normal / self.fraction, 0.0
         return (normal / self.fraction,
                 ng.InnerProduct(self._residual, self.travel_indicator.vec) / self.fraction)
+
+    def traction_parts(self) -> dict[str, float]:
+        """F_t split into friction, contact and cohesive parts, per pillar / per probe (N; module
+        docstring): each part's residual tested with the rigid translation along the travel."""
+        if self._parts is None:
+            self._parts = self._part_forms()
+        out = {}
+        for name, form in self._parts.items():
+            form.Apply(self.field.gfu.vec, self._residual)
+            out[name] = ng.InnerProduct(self._residual, self._translation.vec) / self.fraction
+        return out
+
+    def _part_forms(self) -> dict:
+        f, itf = self.field, self.interface
+        u, _ = f.split()
+        w = f.volume_weight()
+        e = effective_separation(itf.gap(u), itf.slip2(u), itf.shear_ratio, self.law)
+        parts = {"contact": contact_potential(self.law, itf.gap(u), itf.penalty),
+                 "cohesive": itf.b * damage_potential(self.law, e, itf.m)}
+        if self.friction is not None:
+            parts["friction"] = self.friction.potential(u)
+        forms = {}
+        for name, density in parts.items():
+            form = ng.BilinearForm(f.space, symmetric=True)
+            form += ng.Variation((w * density).Compile() * itf.ds)
+            forms[name] = form
+        self._translation = ng.GridFunction(f.space)
+        for k, c_k in enumerate(self.shear_direction):
+            self._translation.components[k].Set(c_k)
+        return forms
 
     def friction_state(self):
         """The friction figures of the last accepted state (:class:`FrictionState`), or None."""

@@ -109,7 +109,10 @@ class StepRecord:
     stick_area: float = 0.0      # mm^2 per pillar / per probe: in contact and sticking (friction)
     slip_area: float = 0.0       # mm^2 per pillar / per probe: in contact and slipping
     friction_dissipation: float = 0.0  # N mm per pillar / per probe, since first contact
-
+    # tangential_force by origin (N per unit; AdhesionProblem.traction_parts), runs with a shear phase
+    traction_friction: float = 0.0
+    traction_contact: float = 0.0  # normal pressure on side walls and rims: interlocking
+    traction_cohesive: float = 0.0
 
 @dataclass
 class ProtocolState:
@@ -357,8 +360,11 @@ class Protocol:
         Returns (record, interface figures of the committed step)."""
         st, p = self.st, self.problem
         t_new = st.travel if travel is None else travel
-        if travel is None and self.loading.shear_travel > 0:
-            tangential_force = p.forces_per_unit()[1]
+        parts = {}
+        if self.loading.shear_travel > 0:
+            if travel is None:
+                tangential_force = p.forces_per_unit()[1]
+            parts = p.traction_parts()  # of the converged state, before its commit
         with self.timing.clock():
             p.commit()
             figures = p.state()  # of the committed state (damage includes this step)
@@ -375,7 +381,9 @@ class Protocol:
                          st.elapsed + time.perf_counter() - self._t0, figures.contact_area * u,
                          figures.bonded_area * u, figures.damaged_area * u, figures.dissipated_energy * u,
                          elastic * u, interface * u, st.external_work, jump,
-                         kinetic * u, st.viscous_energy, lowest, t_new, tangential_force, *sliding)
+                         kinetic * u, st.viscous_energy, lowest, t_new, tangential_force, *sliding,
+                         parts.get("friction", 0.0), parts.get("contact", 0.0),
+                         parts.get("cohesive", 0.0))
         self.history.append(rec)
         st.d, st.force, st.steps = d_new, f_new, len(self.history)
         st.travel, st.tangential_force = t_new, tangential_force

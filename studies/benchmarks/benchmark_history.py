@@ -90,7 +90,9 @@ def kill_trials(overrides: list[str], folder: Path, kills: int, duration: float,
         try:
             with h5py.File(part, "r") as f:
                 n = {ds.shape[0] for ds in f["history"].values()}
-                ok = len(n) == 1 and f.attrs["complete"] == 0
+                # complete = 1 in a .part: the run finished and was killed before its rename
+                # (HistoryWriter.finish), consistent if its summary is there
+                ok = len(n) == 1 and (f.attrs["complete"] == 0 or "summary" in f)
                 rows.append((delay, ok, n.pop() if len(n) == 1 else -1, len(f["snapshots"])))
         except (OSError, KeyError) as exc:
             rows.append((delay, False, -1, repr(exc)))
