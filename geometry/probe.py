@@ -10,6 +10,8 @@ element size h) and ``interface_outer``. Both are adhesive surfaces (names: :mod
   ``interface_outer``, ``grip``, ``axis``; and the inner edge r = rho, z > z(rho).
 - ``quarter``: the quarter cap x, y >= 0 with mirror faces ``symmetry_0`` (x = 0, normal -x) and
   ``symmetry_1`` (y = 0, normal -y).
+- ``half``: the half cap y >= 0 with the mirror face ``symmetry_0`` (y = 0, normal -y): the
+  probe's symmetry under a load in the x-z plane (a sideways travel along x).
 - ``sector``: the sector 0 <= theta <= alpha of the cap (alpha = ``sector_angle``, 30 or 60
   degrees: the symmetry sector of a pillar lattice under the apex,
   :func:`geometry.lattice.placement_sector`), mirror faces ``symmetry_0`` (y = 0, normal -y) and
@@ -32,7 +34,7 @@ from dataclasses import dataclass, field
 from .names import AXIS, GRIP, INTERFACE_CONTACT, INTERFACE_OUTER, symmetry_name
 from .sizing import maxh
 
-PROBE_SYMMETRIES = ("axisym", "quarter", "sector")
+PROBE_SYMMETRIES = ("axisym", "quarter", "half", "sector")
 _TOL = 1e-9
 _SEAM = 97.0  # degrees
 
@@ -73,11 +75,11 @@ class ProbeGeometry:
 
     @property
     def fraction(self) -> float:
-        """Part of the whole probe the model holds (1 for axisym, 1/4 for quarter, alpha / 2 pi
-        for a sector of angle alpha)."""
+        """Part of the whole probe the model holds (1 for axisym, 1/4 for quarter, 1/2 for half,
+        alpha / 2 pi for a sector of angle alpha)."""
         if self.symmetry == "sector":
             return self.sector_angle / (2 * math.pi)
-        return 1.0 if self.symmetry == "axisym" else 0.25
+        return {"axisym": 1.0, "quarter": 0.25, "half": 0.5}[self.symmetry]
 
     @property
     def grip_radius(self) -> float:
@@ -123,6 +125,9 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
     elif symmetry == "quarter":
         shape = _quarter(radius, height, contact_radius, contact_size)
         normals = {symmetry_name(0): (-1.0, 0.0, 0.0), symmetry_name(1): (0.0, -1.0, 0.0)}
+    elif symmetry == "half":
+        shape = _half(radius, height, contact_radius, contact_size)
+        normals = {symmetry_name(0): (0.0, -1.0, 0.0)}
     else:
         raise ValueError(f"symmetry: unknown {symmetry!r} (allowed: {', '.join(PROBE_SYMMETRIES)})")
     dim = 2 if symmetry == "axisym" else 3
@@ -162,6 +167,16 @@ def _quarter(R: float, H: float, rho: float, h: float):
     cyl = occ.Cylinder(occ.Pnt(0, 0, 0), occ.Z, r=rho, h=H)
     shape = occ.Glue([cap * cyl, cap - cyl])
     return _name_cap_faces(shape, R, H, rho, ((1.0, 0.0), (0.0, 1.0)),
+                           lambda face, inside: h if inside else None)
+
+
+def _half(R: float, H: float, rho: float, h: float):
+    from netgen import occ
+
+    cap = occ.Sphere(occ.Pnt(0, 0, R), R) * occ.Box(occ.Pnt(-R, 0, 0), occ.Pnt(R, R, H))
+    cyl = occ.Cylinder(occ.Pnt(0, 0, 0), occ.Z, r=rho, h=H)
+    shape = occ.Glue([cap * cyl, cap - cyl])
+    return _name_cap_faces(shape, R, H, rho, ((0.0, 1.0),),
                            lambda face, inside: h if inside else None)
 
 

@@ -79,10 +79,14 @@ def build_parser() -> argparse.ArgumentParser:
     p_info = sub.add_parser("info", help="one-line summary of each history file (a table for many)")
     p_info.add_argument("files", nargs="+", metavar="OUT.h5")
 
-    p_plot = sub.add_parser("plot", help="force-displacement curves of history files, pull-off marked")
+    p_plot = sub.add_parser("plot", help="force-displacement curves of history files, pull-off "
+                            "marked (--tangential: the shear phase)")
     p_plot.add_argument("files", nargs="+", metavar="OUT.h5")
     p_plot.add_argument("-o", "--output", default="ngrve-plot.png", metavar="FIG.png",
                         help="figure file (.png, .pdf, .svg; default ngrve-plot.png)")
+    p_plot.add_argument("--tangential", action="store_true",
+                        help="the shear phase instead: tangential force against travel, the "
+                             "static traction marked, mu F_n dashed")
 
     p_export = sub.add_parser("export", help="write a stored state for ParaView (.vtu) or as an "
                               "offline webgui scene (--html)")
@@ -366,11 +370,17 @@ def cmd_info(args, out=sys.stdout) -> int:
 
 def cmd_plot(args, out=sys.stdout) -> int:
     from .io.results import open_history
-    from .viz import plot_histories
+    from .viz import plot_histories, plot_traction
 
     if not args.output.endswith((".png", ".pdf", ".svg")):
         raise ConfigError("--output", f"unknown figure format of {args.output!r} (allowed: .png, .pdf, .svg)")
     histories = [open_history(path) for path in args.files]
+    if args.tangential:
+        try:
+            print(plot_traction(histories, args.output), file=out)
+        except ValueError as exc:
+            raise ConfigError("--tangential", str(exc)) from None
+        return 0
     print(plot_histories(histories, args.output), file=out)
     return 0
 

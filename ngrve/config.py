@@ -39,7 +39,8 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         mm, 0 < probe_height <= probe_radius; probe: height of the spherical cap.
     ``probe_symmetry = "axisym"``
         Probe: ``"axisym"`` (2D axisymmetric, exact for a sphere on a flat) | ``"quarter"`` (3D
-        quarter model) | ``"sector"`` (3D sector of the symmetry of ``probe_placement``: 30
+        quarter model) | ``"half"`` (3D half, y >= 0: the symmetry of a sideways travel along x,
+        ``loading.shear_direction`` 0 or 180) | ``"sector"`` (3D sector of the symmetry of ``probe_placement``: 30
         degrees, 1/12 of the probe, over a pillar; 60 degrees, 1/6, over a centroid; the only
         one allowed, and needed, with surface = "pillars").
     ``surface = "flat"``
@@ -200,8 +201,9 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         ``solver.method = "dynamic"`` and ``cohesive.viscosity``.
     ``shear_travel = 0.0``
         mm, >= 0: after the preload, move the grip sideways by this travel with the normal grip
-        held (the shear phase, :mod:`ngrve.solve.shear`); 0 = no shear phase. Needs a cell
-        without mirror planes: ``geometry.cell = "periodic"`` (lattice).
+        held (the shear phase, :mod:`ngrve.solve.shear`); 0 = no shear phase. Needs a model
+        free to move sideways: ``geometry.cell = "periodic"`` (lattice) or
+        ``geometry.probe_symmetry = "half"`` (probe, travel along x).
     ``shear_direction = 0.0``
         degrees, in [0, 360): in-plane direction of the travel, from the x axis (the direction
         from the pillar to its first neighbour a1) towards y.
@@ -209,6 +211,10 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         What follows the travel: ``"stop"`` (the run ends, "sheared") | ``"pull"`` (retract and
         pull off from the sheared state, as without shear) | ``"reverse"`` (travel back to the
         start of the shear, then stop) | ``"reverse_pull"`` (back, then pull off).
+    ``normal_control = "displacement"``
+        The normal grip during the travel: ``"displacement"`` (held where the preload left it) |
+        ``"force"`` (the normal force held at the force of the preload's last step, the normal
+        grip displacement an unknown of each step: mixed control).
 
 ``[solver]``
     ``method = "arclength"``
@@ -331,7 +337,7 @@ Scalar = str | bool | int | float
 Model = Literal["lattice", "probe"]
 Cell = Literal["wedge", "triangle", "periodic", "axisym"]
 SpacingIs = Literal["gap", "pitch"]
-ProbeSymmetry = Literal["axisym", "quarter", "sector"]
+ProbeSymmetry = Literal["axisym", "quarter", "half", "sector"]
 Placement = Literal["pillar", "centroid"]
 Surface = Literal["flat", "pillars"]
 PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
@@ -349,6 +355,7 @@ Inverse = Literal["auto", "sparsecholesky", "pardiso", "umfpack"]
 CompileMode = Literal["auto", "real", "none"]
 LinearMethod = Literal["auto", "direct", "krylov"]
 AfterShear = Literal["stop", "pull", "reverse", "reverse_pull"]
+NormalControl = Literal["displacement", "force"]
 
 
 class CohesivePreset(NamedTuple):
@@ -734,6 +741,7 @@ class LoadingConfig(_Section):
     shear_travel: float = field(default=0.0, metadata=_at_least(0, "mm"))
     shear_direction: float = field(default=0.0, metadata=_at_least(0, "deg", below=360))
     after_shear: AfterShear = "stop"
+    normal_control: NormalControl = "displacement"
 
     def _check(self) -> None:
         if self.preload == 0 and self.indentation == 0:
@@ -842,10 +850,16 @@ class Config:
     def _check_shear(self) -> None:
         """A shear phase needs a cell free to move sideways: no mirror planes, no axis."""
         g = self.geometry
-        if not (g.model == "lattice" and g.cell == "periodic"):
+        half = g.model == "probe" and g.probe_symmetry == "half"
+        if not (g.model == "lattice" and g.cell == "periodic") and not half:
             model = f"cell {g.cell!r}" if g.model == "lattice" else f"probe {g.probe_symmetry!r}"
             raise ConfigError("loading.shear_travel", f"> 0 needs geometry.cell = \"periodic\" "
-                              f"(the {model} has mirror planes or an axis that hold it sideways)")
+                              f"or geometry.probe_symmetry = \"half\" (the {model} has mirror "
+                              f"planes or an axis that hold it sideways)")
+        if half and self.loading.shear_direction not in (0.0, 180.0):
+            raise ConfigError("loading.shear_direction", f"must be 0 or 180 degrees on the half "
+                              f"probe (its mirror plane y = 0 holds the travel), got "
+                              f"{self.loading.shear_direction!r}")
         if self.solver.method == "dynamic" or self.cohesive.viscosity > 0:
             raise ConfigError("loading.shear_travel", "> 0 needs quasi-static steps "
                               "(solver.method = \"displacement\" or \"arclength\", no viscosity)")

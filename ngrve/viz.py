@@ -58,6 +58,49 @@ def plot_histories(histories, path: str | os.PathLike | None = None, ax=None):
     return path
 
 
+def plot_traction(histories, path: str | os.PathLike | None = None, ax=None):
+    """Tangential force against travel of the shear phases (``shear``, ``reverse``) of several
+    histories, the static traction marked, and mu F_n dashed where the run had friction.
+    Returns the written path, or the axes if ``path`` is None."""
+    plt = _figure_module()
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    units = set()
+    for h in histories:
+        H = h.history
+        sheared = (H["phase"] == "shear") | (H["phase"] == "reverse")
+        if not sheared.any():
+            raise ValueError(f"{h.path}: no shear phase (loading.shear_travel = 0); "
+                             "ngrve plot without --tangential draws its pull-off")
+        t, f_t = H["travel"][sheared], H["tangential_force"][sheared] * 1e3
+        line, = ax.plot(t, f_t, lw=1.4, label=curve_label(h) + ("" if h.complete else " (incomplete)"))
+        static = h.summary.get("static_traction")
+        if isinstance(static, float) and static == static:
+            t_s = h.summary["static_traction_travel"]
+            ax.plot(t_s, static * 1e3, "o", color=line.get_color(), ms=6)
+            ax.annotate(f"{static * 1e3:.4g} mN", (t_s, static * 1e3), textcoords="offset points",
+                        xytext=(6, -12), fontsize=8, color=line.get_color())
+        mu = h.config.cohesive.friction
+        if mu > 0:
+            limit = -mu * H["force"][sheared] * 1e3
+            ax.plot(t, limit, "--", lw=0.9, color=line.get_color(), alpha=0.7)
+        units.add(h.attrs.get("force_unit_of", "pillar"))
+    per = "per pillar" if units == {"pillar"} else ("whole probe" if units == {"probe"} else "per pillar / probe")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.margins(x=0.05, y=0.1)
+    ax.set_xlabel("travel t (mm) along loading.shear_direction")
+    ax.set_ylabel(f"tangential force F_t (mN, {per}); dashed: mu F_n")
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(alpha=0.3)
+    if not own or path is None:
+        return ax
+    path = os.fspath(path)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
+
+
 # --- offline webgui scenes ---------------------------------------------------------------------
 
 _SCENE_TEMPLATE = """<!DOCTYPE html>

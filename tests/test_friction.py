@@ -260,3 +260,54 @@ def test_pillared_cell_traction_splits_into_three_parts():
     last = shear[-1]
     assert last.traction_friction > 0 and last.traction_cohesive > 0
     assert abs(last.traction_contact) > 1e-3 * last.tangential_force
+
+
+def test_plot_tangential(block, tmp_path, capsys):
+    """ngrve plot --tangential draws the shear phase; a history without one is refused in one
+    line naming the option."""
+    from ngrve.cli import main
+
+    path, _ = block
+    figure = tmp_path / "traction.png"
+    assert main(["plot", "--tangential", str(path), "-o", str(figure)]) == 0
+    assert figure.stat().st_size > 5000
+    plain = tmp_path / "plain.h5"
+    simulate(load_config(None, ["geometry.cell=axisym", "mesh.elements_per_radius=4",
+                                "solver.threads=1"]), str(plain))
+    capsys.readouterr()
+    assert main(["plot", "--tangential", str(plain), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--tangential" in err and "no shear phase" in err
+
+
+def test_normal_force_held_during_the_shear(block):
+    """loading.normal_control = "force": the normal grip displacement is an unknown of each step,
+    so the normal force stays at the preload's last force to CONSTRAINT_TOL (1e-6) while the
+    travel goes on. On the flat block the held grip holds it too: the same traction curve (to
+    1e-6 of mu F_n). On the pillared cell (czm3, mu = 0.3, 3 el/r) the held grip lets the normal
+    force drift (0.13% by 0.02 mm); the held force moves the grip instead."""
+    from ngrve.solve.newton import CONSTRAINT_TOL
+
+    _, sim = block
+    held = simulate(load_config(None, BLOCK + ["loading.normal_control=force"]), "").result
+    assert held.reason == "sheared", held.reason
+    start = next(r for r in held.history if r.phase == "shear")
+    target = held.history[start.step - 1].force
+    ref = {round(r.travel, 12): r.tangential_force for r in sim.result.history if r.phase == "shear"}
+    scale = MU * -target
+    for rec in (r for r in held.history if r.phase == "shear"):
+        assert rec.force == pytest.approx(target, rel=CONSTRAINT_TOL)
+        if round(rec.travel, 12) in ref:
+            assert rec.tangential_force == pytest.approx(ref[round(rec.travel, 12)], abs=1e-6 * scale)
+    assert held.traction["sliding_friction_coefficient"] == pytest.approx(MU, rel=1e-6)
+
+    pillared = ["geometry.cell=periodic", "cohesive.friction=0.3", "loading.shear_travel=0.01",
+                "mesh.fidelity=custom", "mesh.elements_per_radius=3", "solver.threads=1"]
+    runs = {control: simulate(load_config(None, pillared + [f"loading.normal_control={control}"]),
+                              "").result for control in ("displacement", "force")}
+    free, fixed = ([r for r in runs[c].history if r.phase == "shear"] for c in ("force", "displacement"))
+    target = runs["force"].history[free[0].step - 1].force
+    assert all(r.force == pytest.approx(target, rel=CONSTRAINT_TOL) for r in free)
+    assert abs(free[-1].displacement - free[0].displacement) > 1e-6  # the grip moved (mm)
+    assert all(r.displacement == fixed[0].displacement for r in fixed)
+    assert abs(fixed[-1].force - target) > 10 * CONSTRAINT_TOL * abs(target)  # and drifted there

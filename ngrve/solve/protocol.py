@@ -145,6 +145,7 @@ class ProtocolState:
     separation: float = math.nan   # mm, grip displacement at separation
     travel: float = 0.0            # mm, sideways grip displacement of the last accepted step
     tangential_force: float = 0.0  # N per unit, of the last accepted step
+    normal_force: float = math.nan  # N per unit, held in the shear phase (normal_control = "force")
     # wall time (s) by phase and kind of work, and tries and accepted steps by phase
     profile: dict = field(default_factory=dict)
 

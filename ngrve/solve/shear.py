@@ -1,9 +1,13 @@
 """The shear phase: the grip moves sideways at a held normal grip, and its traction figures.
 
 After the preload (``loading.shear_travel`` > 0) the grip moves along the in-plane direction
-theta (``loading.shear_direction``) by the travel t (mm), its normal displacement d held at the
-preload's (normal control by displacement), in steps of the travel under displacement control
-(phase ``shear``); then, as ``loading.after_shear`` says, back to t = 0 (phase ``reverse``, the
+theta (``loading.shear_direction``) by the travel t (mm), in steps of the travel (phase
+``shear``), with the normal grip either held at the preload's displacement d
+(``loading.normal_control = "displacement"``) or moved so that the normal force stays at the
+preload's last force F_0 (``"force"``, mixed control): d is then an unknown of each step,
+closed by the constraint c(U) = F(U) - F_0 = 0 (:class:`NormalForce`) in the bordered Newton
+system of path-following (:class:`ngrve.solve.newton.Bordered`), solved to
+|c| <= CONSTRAINT_TOL |F_0|; then, as ``loading.after_shear`` says, back to t = 0 (phase ``reverse``, the
 hysteresis), and the run stops ("sheared") or retracts and pulls off as without shear.
 
 Each step: the grip moved to t + dt with the tangent predictor (:meth:`Solver.set_travel`),
@@ -32,6 +36,8 @@ import math
 
 import numpy as np
 
+import ngsolve as ng
+
 from .phases import CUT, FIRST_STEP, MIN_CUT, STEP_SLACK, STEP_TARGET
 
 SHEARED = "sheared"    # the end reason of a run that stops after its shear phase
@@ -48,7 +54,13 @@ def step(pr) -> None:
     t_try = st.travel + st.step
     t_try = min(t_try, target) if st.phase == "shear" else max(t_try, target)
     pr.solver.set_travel(t_try)
-    result = pr.checked(pr.solver.solve())
+    if cfg.normal_control == "force":
+        if math.isnan(st.normal_force):  # the force of the preload's last step, held
+            st.normal_force = st.force
+        force = NormalForce(p, st.normal_force * p.fraction)
+        result = pr.checked(pr.solver.solve_along(force, abs(force.target)))
+    else:
+        result = pr.checked(pr.solver.solve())
     pr.count(result)
     if not result.converged:
         pr.reject(saved, result.reason)
@@ -66,7 +78,8 @@ def step(pr) -> None:
         return
     before = _slipping_share(pr.history[-1] if pr.history else None)
     f_n, f_t = p.forces_per_unit()
-    rec, figures = pr.accept(result, st.d, f_n, False, travel=t_try, tangential_force=f_t)
+    rec, figures = pr.accept(result, p.grip_displacement, f_n, False, travel=t_try,
+                             tangential_force=f_t)
     slip_change = abs(_slipping_share(rec) - before) / SLIP_CHANGE
     if t_try == target:
         _after_travel(pr)
@@ -89,10 +102,59 @@ def _after_travel(pr) -> None:
     st, after = pr.st, pr.loading.after_shear
     if st.phase == "shear" and after in ("reverse", "reverse_pull"):
         st.phase, st.step = "reverse", -pr.max_step * FIRST_STEP
-    elif after in ("pull", "reverse_pull"):
+        return
+    if after in ("pull", "reverse_pull"):
         st.phase, st.step = "retract", pr.max_step * FIRST_STEP
     else:
         st.reason = SHEARED
+
+
+class NormalForce:
+    """The mixed-control constraint of the shear phase: c(U) = F(U) - F_0 (N of the cell), F the
+    normal grip force <R(U), e> (:meth:`AdhesionProblem.force`), its gradient K(U) e by central
+    differences of the residual along e (a step of FORCE_STEP mm; the residual is piecewise
+    smooth, so the difference is exact to round-off away from kinks). The interface of
+    :mod:`ngrve.solve.arclength`'s constraints, for :meth:`Solver.solve_along`."""
+
+    kind = "force"
+    FORCE_STEP = 1e-7  # mm
+
+    def __init__(self, problem, target: float):
+        self.problem = problem
+        self.target = target
+        vec = problem.field.gfu.vec
+        self._r = vec.CreateVector()
+        self._shifted = vec.CreateVector()
+        self._minus = vec.CreateVector()
+        self.d_n = problem.grip_displacement
+
+    def begin(self) -> None:
+        self.d_n = self.problem.grip_displacement
+
+    def predict(self, tau: float) -> float:
+        """No predictor of its own: the step starts where the travel's predictor left it."""
+        return self.problem.grip_displacement
+
+    def residual_and_gradient(self, tau: float):
+        p = self.problem
+        vec, e, h = p.field.gfu.vec, p.grip_indicator.vec, self.FORCE_STEP
+        p.form.Apply(vec, self._r)
+        force = ng.InnerProduct(self._r, e)
+        self._shifted.data = vec + h * e
+        p.form.Apply(self._shifted, self._r)
+        self._shifted.data = vec - h * e
+        p.form.Apply(self._shifted, self._minus)
+        self._r.data -= self._minus
+        return force - self.target, self._r.FV().NumPy() / (2 * h)
+
+    def accept(self) -> str:
+        return ""
+
+    def checkpoint(self) -> dict:
+        return {}
+
+    def load_checkpoint(self, data) -> None:
+        pass
 
 
 def traction_summary(history) -> dict[str, float]:
