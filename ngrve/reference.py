@@ -19,6 +19,13 @@
   :func:`dugdale_flat_punch_ratio`: bonded core radius c, m = a / c,
       F = 2 sigma (c sqrt(a^2 - c^2) + a^2 arccos(c / a)),
       (4 sigma c / (pi E*)) (sqrt(m^2 - 1) arccos(1 / m) - m + 1) = w / sigma at pull-off
+- Cattaneo-Mindlin partial slip: a rigid sphere pressed by P onto a half-space of shear modulus G
+  and Poisson's ratio nu (contact radius a), friction mu, then loaded sideways by Q < mu P; for
+  nu = 1/2 the normal and tangential problems uncouple exactly. The central stick zone has the
+  radius c = a (1 - Q / (mu P))^(1/3), the tangential displacement of distant points is
+      delta = 3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]
+  (Johnson, Contact Mechanics, 1985, eqs. 7.39 and 7.42), so at small Q the contact's tangential
+  stiffness is Mindlin's 8 G a / (2 - nu)
 - Hillerborg cohesive-zone length l = E* w / sigma^2 (its home is :mod:`ngrve.lengths`;
   re-exported here as :func:`cohesive_zone_length`)
 
@@ -35,7 +42,8 @@ from .lengths import cohesive_zone_length
 
 __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
            "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
-           "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio"]
+           "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio",
+           "mindlin_stick_radius", "mindlin_displacement"]
 
 # F / F_Kendall of the rigid flat punch with the bilinear law at a / l (SPEC "Analytic anchors")
 BILINEAR_FLAT_PUNCH = {0.25: 0.301, 0.5: 0.410, 1.0: 0.540, 2.0: 0.675, 4.0: 0.793, 8.0: 0.880,
@@ -116,3 +124,22 @@ def dugdale_flat_punch_ratio(a_over_l: float) -> float:
     c = a / (0.5 * (lo + hi))
     force = 2 * (c * math.sqrt(a * a - c * c) + a * a * math.acos(c / a))
     return force / math.sqrt(8 * math.pi * a**3)
+
+
+def _slip_share(Q: float, mu: float, P: float) -> float:
+    x = Q / (mu * P)
+    if not 0 <= x <= 1:
+        raise ValueError(f"Q / (mu P) must be in [0, 1] (partial slip), got {x!r}")
+    return x
+
+
+def mindlin_stick_radius(a: float, Q: float, mu: float, P: float) -> float:
+    """Radius of the stick zone (mm) of the Cattaneo-Mindlin contact: a (1 - Q / (mu P))^(1/3)."""
+    return a * (1 - _slip_share(Q, mu, P)) ** (1 / 3)
+
+
+def mindlin_displacement(G: float, nu: float, a: float, Q: float, mu: float, P: float) -> float:
+    """Tangential displacement (mm) of the Cattaneo-Mindlin contact under Q (N):
+    3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]."""
+    x = _slip_share(Q, mu, P)
+    return 3 * mu * P * (2 - nu) / (16 * G * a) * (1 - (1 - x) ** (2 / 3))

@@ -61,6 +61,10 @@ STUDIES = [
      "deformation; large spacing and small aspect ratio, with backing contact, may combine "
      "adhesion and traction (aorta, 0.1-1 MPa); optimal spacings and aspect ratios may exist for "
      "each stiffness. It runs one substrate (15 kPa)."),
+    ("friction", [], "Friction and the shear phase against exact solutions (not in the paper)",
+     "The paper measures normal pull-off only and leaves lateral friction 'a topic of future "
+     "investigation'; its Sec. 4 guesses that traction comes from the substrate deforming "
+     "between the pillars."),
     ("speed_accuracy", [], "Speed against accuracy", ""),
     ("stability", [], "Where the solution methods fail",
      "The paper used dynamic implicit steps 'because of convergence difficulties during separation' "

@@ -369,7 +369,7 @@ INVALID = [
     ({"geometry": {"model": "sphere"}}, "geometry.model", "allowed: lattice, probe"),
     ({"geometry": {"cell": "hex"}}, "geometry.cell", "allowed: wedge, triangle, periodic, axisym"),
     ({"geometry": {"spacing_is": "centre"}}, "geometry.spacing_is", "allowed: gap, pitch"),
-    ({"geometry": {"probe_symmetry": "half"}}, "geometry.probe_symmetry", "allowed: axisym, quarter, sector"),
+    ({"geometry": {"probe_symmetry": "eighth"}}, "geometry.probe_symmetry", "allowed: axisym, quarter, half, sector"),
     ({"geometry": {"probe_placement": "midpoint"}}, "geometry.probe_placement", "allowed: pillar, centroid"),
     ({"geometry": {"model": "probe", "surface": "pillars"}}, "geometry.probe_symmetry", "must be \"sector\""),
     # a probe on pillars: the Hertz contact inside one pillar top, or short of every pillar

@@ -193,7 +193,7 @@ def test_pillar_array_volume(kind):
     assert shape.mass == pytest.approx(expected, rel=1e-6)
 
 
-@pytest.mark.parametrize("symmetry", ("axisym", "quarter", "sector30", "sector60"))
+@pytest.mark.parametrize("symmetry", ("axisym", "quarter", "half", "sector30", "sector60"))
 def test_probe_cap(symmetry):
     R, H, rho = 5.0, 2.0, 1.0
     h = 0.02 if symmetry == "axisym" else 0.1
