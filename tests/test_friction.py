@@ -28,6 +28,9 @@ BLOCK = ["geometry.cell=periodic", "geometry.pillar_height=0", "cohesive.activat
          f"cohesive.friction={MU}", "loading.shear_travel=0.07", "mesh.fidelity=custom",
          "mesh.elements_per_radius=2", "solver.method=displacement", "solver.threads=1",
          "output.snapshot_every=5"]
+# F_t = mu F_n holds to the equilibrium's accuracy: Newton's tolerance (1e-8) on the force scale
+# (the preload), x 10, relative to mu F_n
+SLIDE_TOL = 10 * 1e-8 / MU
 
 
 @pytest.fixture(scope="module")
@@ -39,26 +42,46 @@ def block(tmp_path_factory):
 
 
 def test_potential_is_the_return_map():
-    """phi_f: eps |v|^2 / 2 up to |v| = tau / eps, then tau |v| - tau^2 / (2 eps), C1 there, its
-    slope (the traction) eps |v| below and tau beyond; zero bound gives no traction."""
-    eps, tau = 50.0, 4e-4
-    limit = tau / eps
-    v = np.array([0.5, 1.0 - 1e-9, 1.0 + 1e-9, 3.0]) * limit
-    phi = friction_potential(v * v, tau, eps)
-    assert phi[0] == pytest.approx(0.5 * eps * v[0] ** 2, rel=1e-12)
-    assert phi[3] == pytest.approx(tau * v[3] - tau**2 / (2 * eps), rel=1e-9)
-    assert phi[1] == pytest.approx(phi[2], rel=1e-7)
-    h = 1e-6 * limit
-    slope = [(friction_potential((x + h) ** 2, tau, eps) - friction_potential((x - h) ** 2, tau, eps))
-             / (2 * h) for x in (0.5 * limit, 3 * limit)]
-    assert slope[0] == pytest.approx(eps * 0.5 * limit, rel=1e-6)
-    assert slope[1] == pytest.approx(tau, rel=1e-6)
+    """phi_f: eps r^2 / 2 up to c1 = (1 - beta) tau / eps (exact stick), slope (the traction)
+    tau beyond c2 = (1 + beta) tau / eps (exact slip), and in between a traction that turns
+    from eps r to tau with a continuous slope (phi_f C2: traction and its slope continuous at
+    c1 and c2, to the difference step); zero bound gives no traction."""
+    from ngrve.physics.friction import STICK_ROUNDING, slip_limit
+
+    eps, tau, beta = 50.0, 4e-4, STICK_ROUNDING
+    c = tau / eps
+    c1, c2 = (1 - beta) * c, (1 + beta) * c
+    assert slip_limit(tau, eps) == pytest.approx(c2, rel=1e-12)
+
+    def phi(r):
+        return float(friction_potential(np.array(r * r), tau, eps))
+
+    h = 1e-5 * c
+
+    def traction(r):
+        return (phi(r + h) - phi(r - h)) / (2 * h)
+
+    def slope(r):
+        return (traction(r + h) - traction(r - h)) / (2 * h)
+
+    assert phi(0.5 * c) == pytest.approx(0.5 * eps * (0.5 * c) ** 2, rel=1e-12)
+    assert traction(0.5 * c1) == pytest.approx(eps * 0.5 * c1, rel=1e-6)
+    assert traction(3 * c) == pytest.approx(tau, rel=1e-6)
+    assert traction(c2 + 10 * h) == pytest.approx(tau, rel=1e-6)
+    delta = 2 * h
+    for knot in (c1, c2):  # the traction and its slope are continuous at the band's ends
+        assert abs(traction(knot + delta) - traction(knot - delta)) <= 2 * delta * eps * 1.01
+        assert slope(knot - delta) == pytest.approx(slope(knot + delta), abs=1e-3 * eps)
+    rs = np.linspace(0.0, 3 * c, 301)[1:]
+    ts = np.array([traction(r) for r in rs])
+    # convex (the traction never falls, to the difference noise) and bounded by tau
+    assert np.all(np.diff(ts) >= -1e-9 * tau) and ts.max() <= tau * (1 + 1e-9)
     assert float(friction_potential(np.array(1e-4), 0.0, eps)) == 0.0
 
 
 def test_sliding_block_sticks_then_slides_at_mu_fn(block):
     """Stick: F_t linear in t with the series stiffness to 1e-3 (the layer's shear is exact; the
-    stick spring is the contact stiffness); slide: F_t = mu F_n to 1e-8, the whole contact
+    stick spring is the contact stiffness); slide: F_t = mu F_n to SLIDE_TOL, the whole contact
     slipping; the onset at t* = mu F_n / k within one step."""
     _, sim = block
     r = sim.result
@@ -79,14 +102,14 @@ def test_sliding_block_sticks_then_slides_at_mu_fn(block):
         assert rec.tangential_force < MU * f_n
         assert rec.stick_area == pytest.approx(area, rel=1e-9)
     for rec in slide:
-        assert rec.tangential_force / -rec.force == pytest.approx(MU, rel=1e-8)
+        assert rec.tangential_force / -rec.force == pytest.approx(MU, rel=SLIDE_TOL)
         assert rec.slip_area == pytest.approx(area, rel=1e-9)
     onset = MU * f_n / k
     assert stick[-1].travel < onset <= slide[0].travel
     assert slide[0].travel - stick[-1].travel <= config.loading.max_step * (1 + 1e-9)
     t = r.traction
-    assert t["sliding_friction_coefficient"] == pytest.approx(MU, rel=1e-8)
-    assert t["static_traction"] == pytest.approx(MU * f_n, rel=1e-8)
+    assert t["sliding_friction_coefficient"] == pytest.approx(MU, rel=SLIDE_TOL)
+    assert t["static_traction"] == pytest.approx(MU * f_n, rel=SLIDE_TOL)
     assert t["sliding_onset_travel"] == slide[0].travel
 
 
@@ -145,7 +168,7 @@ def test_history_and_summary_carry_the_traction(block):
         assert name in h.history
     np.testing.assert_array_equal(h.history["tangential_force"],
                                   [r.tangential_force for r in sim.result.history])
-    assert h.summary["sliding_friction_coefficient"] == pytest.approx(MU, rel=1e-8)
+    assert h.summary["sliding_friction_coefficient"] == pytest.approx(MU, rel=SLIDE_TOL)
     assert traction_summary(sim.result.history) == sim.result.traction
     assert math.isnan(traction_summary([])["static_traction"])
 

@@ -590,11 +590,12 @@ def test_design_maps_fast():
 def test_friction_fast():
     """studies/verification/friction.py --fast: the sliding block's stick slope against the
     layer's simple shear in series with the stick spring (1e-3), F_t / F_n = mu while sliding
-    (1e-8), the onset of sliding inside the step that brackets mu F_n / k, and the energy balance
+    (2e-7: Newton's tolerance on the force scale, x 10), the onset of sliding inside the step that
+    brackets mu F_n / k, and the energy balance
     of every step that sticks or slides throughout (1e-6 of its work)."""
     block = _load("friction").main(["--fast"])["block"]
     assert block["slope"] == pytest.approx(block["expected_slope"], rel=1e-3)
-    assert block["sliding_ratio"] == pytest.approx(0.5, rel=1e-8)
+    assert block["sliding_ratio"] == pytest.approx(0.5, rel=2e-7)
     assert block["onset"][0] < block["expected_onset"] <= block["onset"][1]
     assert block["balance"] < 1e-6
     assert (STUDIES / "out" / "friction_fast.md").stat().st_size > 200

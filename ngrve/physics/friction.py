@@ -11,26 +11,33 @@ current position x = X + u (mm):
   the contact pressure at the last accepted step (:func:`ngrve.physics.cohesive.contact_pressure`,
   compressive positive; zero out of contact);
 - the potential of the step (N/mm), the penalty-regularised Coulomb law (eps_t = tangential
-  stiffness, N/mm^3, ``cohesive.friction_stiffness``, 0 = the contact stiffness K_c):
+  stiffness, N/mm^3, ``cohesive.friction_stiffness``, 0 = the contact stiffness K_c), with
+  r = |v|, c = tau_y / eps_t and the band c1 = (1 - beta) c < r < c2 = (1 + beta) c
+  (beta = STICK_ROUNDING) over which the traction t(r) = d phi_f / d r turns from eps_t r to
+  tau_y with a slope falling linearly from eps_t to 0:
 
-      phi_f(v) = eps_t |v|^2 / 2                     eps_t |v| <= tau_y   (stick)
-               = tau_y |v| - tau_y^2 / (2 eps_t)     beyond               (slip)
+      t(r) = eps_t r                                              r <= c1   (stick)
+           = eps_t c1 + eps_t [(c2 - c1)^2 - (c2 - r)^2] / (2 (c2 - c1))   c1 < r < c2
+           = tau_y                                                r >= c2   (slip)
 
-  whose traction t = d phi_f / d v = eps_t v (stick) or tau_y v / |v| (slip) is the return map
-  of the law: the trial traction eps_t v, scaled back onto the slip surface |t| = tau_y. C1 in
-  v and convex, so NGSolve derives residual and tangent as for the other energies.
+  and phi_f = int_0^r t. Beyond c2 the traction vector tau_y v / |v| is the return map of the
+  law, the trial traction scaled back onto the slip surface |t| = tau_y. phi_f is convex and C2
+  (the plain penalty law, the band shrunk to nothing, is only C1: where a step moved the slip
+  front, Newton's tangent jumped at every point it crossed, and on the half probe the partial
+  slip stalled at Q = 0.31 mu P), so NGSolve derives residual and tangent as for the other
+  energies.
 
 Accepting a step (:meth:`CoulombFriction.commit`) updates the history: where the point slipped
-(eps_t |v| > tau_y) the anchor follows it, x_a <- x_a + (|v| - tau_y / eps_t) v / |v|, so that
-the elastic slip left is tau_y / eps_t (less STICK_MARGIN of it, so that the next step starts
-on the stick branch everywhere); the slip increment |v| - tau_y / eps_t adds to the
-accumulated slip and tau_y times it to the frictional dissipation (N/mm); then p_n and n are
+(|v| > c2) the anchor follows it, x_a <- x_a + (|v| - c2) v / |v|, so that the elastic slip left
+is c2, where the traction is tau_y and its slope along v zero from both sides (the next step
+starts where the tangent is continuous); the slip increment |v| - c2 adds to the accumulated
+slip and tau_y times it to the frictional dissipation (N/mm); then p_n and n are
 those of the accepted state, and a point out of contact (p_n = 0) gets its anchor at its
 current position (it carries no tangential traction, and starts sticking where it touches).
 
-Stick tolerance: the elastic slip of a sticking point is at most tau_y / eps_t = mu p_n / eps_t,
-with the default eps_t = K_c mu times the penalty penetration p_n / K_c (of order 1e-5 mm at
-the nominal preload).
+Stick tolerance: the elastic slip of a sticking point is at most c2 = (1 + beta) mu p_n / eps_t,
+with the default eps_t = K_c (1 + beta) mu times the penalty penetration p_n / K_c (of order
+1e-5 mm at the nominal preload); below c1 the law is the exact linear stick.
 
 The pressure is lagged (that of the last accepted step) so that the step's problem has a
 potential and a symmetric tangent (the direct and Cholesky-type solvers of :mod:`ngrve.solve`
@@ -54,24 +61,35 @@ import numpy as np
 from .cohesive import contact_pressure
 
 SLIP_GUARD = 1e-24  # mm^2, added to |v|^2 under the square root (both IfPos branches are evaluated)
-# a slipped point's anchor leaves it this share inside the stick limit: exactly at the limit,
-# round-off chose the branch (and the tangent) point by point, and Newton wandered between them
-# for several iterations on the sliding block (stalling the line search); 1e-6 of tau_y is the
-# traction error of a point that sticks after slipping
-STICK_MARGIN = 1e-6
+STICK_ROUNDING = 0.1  # beta: half-width of the stick-slip band, in units of tau_y / eps_t
 
 
 def friction_potential(v2, bound, stiffness: float):
     """phi_f (N/mm) of the squared elastic slip ``v2`` = |v|^2 (mm^2), the slip bound tau_y
     (MPa) and the tangential stiffness eps_t (N/mm^3); CFs or arrays (module docstring)."""
-    if isinstance(v2, ng.CoefficientFunction):
-        norm = ng.sqrt(v2 + SLIP_GUARD)
-        return ng.IfPos(stiffness * stiffness * v2 - bound * bound,
-                        bound * norm - bound * bound / (2 * stiffness), 0.5 * stiffness * v2)
-    v2, bound = np.asarray(v2, dtype=float), np.asarray(bound, dtype=float)
-    norm = np.sqrt(v2 + SLIP_GUARD)
-    return np.where(stiffness * stiffness * v2 > bound * bound,
-                    bound * norm - bound * bound / (2 * stiffness), 0.5 * stiffness * v2)
+    cf = isinstance(v2, ng.CoefficientFunction)
+    if not cf:
+        v2, bound = np.asarray(v2, dtype=float), np.asarray(bound, dtype=float)
+    sqrt = ng.sqrt if cf else np.sqrt
+    eps, beta = stiffness, STICK_ROUNDING
+    r = sqrt(v2 + SLIP_GUARD)
+    c1, c2 = (1 - beta) * bound / eps, (1 + beta) * bound / eps
+    width = 2 * beta * bound / eps  # c2 - c1
+    guarded = width + SLIP_GUARD  # divides (bound 0 out of contact, where the band is empty)
+    q = c2 - r
+    band = (eps * c1 * c1 / 2 + eps * c1 * (r - c1)
+            + eps * (width * width * (r - c1) + (q * q * q - width * width * width) / 3) / (2 * guarded))
+    at_c2 = eps * c1 * c1 / 2 + eps * c1 * width + eps * width * width / 3
+    slip = at_c2 + bound * (r - c2)
+    stick = 0.5 * eps * v2
+    if cf:
+        return ng.IfPos(r - c2, slip, ng.IfPos(r - c1, band, stick))
+    return np.where(r > c2, slip, np.where(r > c1, band, stick))
+
+
+def slip_limit(bound, stiffness: float):
+    """c2 = (1 + beta) tau_y / eps_t (mm): the elastic slip beyond which a point slips."""
+    return (1 + STICK_ROUNDING) * bound / stiffness
 
 
 @dataclass(frozen=True)
@@ -141,9 +159,9 @@ class CoulombFriction:
         v = np.array([h.values(cf) for cf in self._slip_cfs])
         norm = np.sqrt(np.sum(v * v, axis=0))
         bound = self.bound.vec.FV().NumPy()
-        limit = bound / self.stiffness
+        limit = slip_limit(bound, self.stiffness)
         slipped = norm > limit
-        excess = np.where(slipped, norm - (1 - STICK_MARGIN) * limit, 0.0)
+        excess = np.where(slipped, norm - limit, 0.0)
         direction = np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
         for anchor, di in zip(self.anchor, direction):
             anchor.vec.FV().NumPy()[:] += excess * di
