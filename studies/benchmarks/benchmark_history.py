@@ -93,9 +93,10 @@ def kill_trials(overrides: list[str], folder: Path, kills: int, duration: float,
                 # complete = 1 in a .part: the run finished and was killed before its rename
                 # (HistoryWriter.finish), consistent if its summary is there
                 ok = len(n) == 1 and (f.attrs["complete"] == 0 or "summary" in f)
-                rows.append((delay, ok, n.pop() if len(n) == 1 else -1, len(f["snapshots"])))
+                rows.append((delay, ok, n.pop() if len(n) == 1 else -1, len(f["snapshots"]),
+                             int(f.attrs["complete"])))
         except (OSError, KeyError) as exc:
-            rows.append((delay, False, -1, repr(exc)))
+            rows.append((delay, False, -1, repr(exc), 0))
     return rows
 
 
@@ -126,9 +127,12 @@ def main(argv=None) -> int:
             good = sum(1 for t in trials if t[1])
             lines += ["", f"SIGKILL at random moments: {good}/{len(trials)} files open in h5py with "
                       "equal-length history datasets and complete = 0", "",
-                      "| kill after s | consistent | rows | snapshots |", "|---|---|---|---|"]
-            lines += [f"| {t[0]:.2f} | {t[1]} | {t[2]} | {t[3]} |" for t in trials]
-            resumable = [k for k, t in enumerate(trials) if t[1] and t[2] > 0]
+                      "| kill after s | consistent | rows | snapshots | state |", "|---|---|---|---|---|"]
+            lines += [f"| {t[0]:.2f} | {t[1]} | {t[2]} | {t[3]} | "
+                      f"{'finished, not yet renamed' if t[4] else 'killed'} |" for t in trials]
+            # a killed run (complete = 0) is resumed; one killed after it finished, before its
+            # rename, has nothing left to run
+            resumable = [k for k, t in enumerate(trials) if t[1] and t[2] > 0 and t[4] == 0]
             if resumable:
                 k = resumable[-1]
                 out = folder / f"kill{k}.h5"
