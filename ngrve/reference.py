@@ -26,6 +26,11 @@
       delta = 3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]
   (Johnson, Contact Mechanics, 1985, eqs. 7.39 and 7.42), so at small Q the contact's tangential
   stiffness is Mindlin's 8 G a / (2 - nu)
+- the sliding block: an incompressible layer of thickness H and area A, sides periodic, pressed
+  onto a rigid flat with friction mu and moved sideways by t at its far face: it sticks with
+      F_t = k t,   k = A / (H / G + 1 / eps_t)
+  (simple shear of the layer, exact for neo-Hookean, in series with the stick spring eps_t of
+  the penalty-regularised friction, N/mm^3) until F_t = mu F_n, at t* = mu F_n / k, and slides
 - Hillerborg cohesive-zone length l = E* w / sigma^2 (its home is :mod:`ngrve.lengths`;
   re-exported here as :func:`cohesive_zone_length`)
 
@@ -43,7 +48,7 @@ from .lengths import cohesive_zone_length
 __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
            "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
            "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio",
-           "mindlin_stick_radius", "mindlin_displacement"]
+           "mindlin_stick_radius", "mindlin_displacement", "sliding_block_stiffness"]
 
 # F / F_Kendall of the rigid flat punch with the bilinear law at a / l (SPEC "Analytic anchors")
 BILINEAR_FLAT_PUNCH = {0.25: 0.301, 0.5: 0.410, 1.0: 0.540, 2.0: 0.675, 4.0: 0.793, 8.0: 0.880,
@@ -143,3 +148,8 @@ def mindlin_displacement(G: float, nu: float, a: float, Q: float, mu: float, P: 
     3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]."""
     x = _slip_share(Q, mu, P)
     return 3 * mu * P * (2 - nu) / (16 * G * a) * (1 - (1 - x) ** (2 / 3))
+
+
+def sliding_block_stiffness(area: float, thickness: float, G: float, stick_stiffness: float) -> float:
+    """Tangential stiffness k = A / (H / G + 1 / eps_t) (N/mm) of the sticking sliding block."""
+    return area / (thickness / G + 1 / stick_stiffness)

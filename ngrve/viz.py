@@ -26,28 +26,29 @@ def curve_label(history) -> str:
     return f"{name}: {model}, {c.preset if c.preset != 'none' else c.law}"
 
 
-def plot_histories(histories, path: str | os.PathLike | None = None, ax=None):
-    """Force-displacement curves of several histories with their pull-off points marked.
-    Returns the written path, or the axes if ``path`` is None."""
+def _axes(ax):
+    """(pyplot, figure or None, axes, whether the figure is ours) for a curve plot."""
     plt = _figure_module()
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
-    units = set()
-    for h in histories:
-        d, force = h.history["displacement"], h.history["force"] * 1e3
-        line, = ax.plot(d, force, lw=1.4, label=curve_label(h) + ("" if h.complete else " (incomplete)"))
-        if len(force):
-            k = int(force.argmax())
-            ax.plot(d[k], force[k], "o", color=line.get_color(), ms=6)
-            ax.annotate(f"{force[k]:.4g} mN", (d[k], force[k]), textcoords="offset points",
-                        xytext=(6, 6), fontsize=8, color=line.get_color())
-        units.add(h.attrs.get("force_unit_of", "pillar"))
-    per = "per pillar" if units == {"pillar"} else ("whole probe" if units == {"probe"} else "per pillar / probe")
+    if ax is not None:
+        return plt, None, ax, False
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    return plt, fig, ax, True
+
+
+def _per(histories) -> str:
+    """What the forces of ``histories`` are per: pillar, whole probe, or both."""
+    units = {h.attrs.get("force_unit_of", "pillar") for h in histories}
+    return ("per pillar" if units == {"pillar"} else
+            "whole probe" if units == {"probe"} else "per pillar / probe")
+
+
+def _finish(plt, fig, ax, own: bool, path, xlabel: str, ylabel: str, x_margin: float):
+    """Zero line, labels, legend and grid; write and close an own figure to ``path`` (returned),
+    else return the axes."""
     ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.margins(x=0.1, y=0.1)
-    ax.set_xlabel("grip displacement d (mm), positive away from the surface")
-    ax.set_ylabel(f"force F (mN, {per}), tensile positive")
+    ax.margins(x=x_margin, y=0.1)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     if not own or path is None:
@@ -56,49 +57,56 @@ def plot_histories(histories, path: str | os.PathLike | None = None, ax=None):
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return path
+
+
+def _curve(ax, h, x, y):
+    """One history's curve, labelled (incomplete runs say so); returns its line."""
+    line, = ax.plot(x, y, lw=1.4, label=curve_label(h) + ("" if h.complete else " (incomplete)"))
+    return line
+
+
+def _mark(ax, line, x: float, y: float, dy: int) -> None:
+    """A point of ``line`` marked and annotated with its force (mN)."""
+    ax.plot(x, y, "o", color=line.get_color(), ms=6)
+    ax.annotate(f"{y:.4g} mN", (x, y), textcoords="offset points", xytext=(6, dy), fontsize=8,
+                color=line.get_color())
+
+
+def plot_histories(histories, path: str | os.PathLike | None = None, ax=None):
+    """Force-displacement curves of several histories with their pull-off points marked.
+    Returns the written path, or the axes if ``path`` is None."""
+    plt, fig, ax, own = _axes(ax)
+    for h in histories:
+        d, force = h.history["displacement"], h.history["force"] * 1e3
+        line = _curve(ax, h, d, force)
+        if len(force):
+            k = int(force.argmax())
+            _mark(ax, line, d[k], force[k], 6)
+    return _finish(plt, fig, ax, own, path, "grip displacement d (mm), positive away from the surface",
+                   f"force F (mN, {_per(histories)}), tensile positive", 0.1)
 
 
 def plot_traction(histories, path: str | os.PathLike | None = None, ax=None):
     """Tangential force against travel of the shear phases (``shear``, ``reverse``) of several
     histories, the static traction marked, and mu F_n dashed where the run had friction.
     Returns the written path, or the axes if ``path`` is None."""
-    plt = _figure_module()
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
-    units = set()
+    plt, fig, ax, own = _axes(ax)
     for h in histories:
         H = h.history
         sheared = (H["phase"] == "shear") | (H["phase"] == "reverse")
         if not sheared.any():
             raise ValueError(f"{h.path}: no shear phase (loading.shear_travel = 0); "
                              "ngrve plot without --tangential draws its pull-off")
-        t, f_t = H["travel"][sheared], H["tangential_force"][sheared] * 1e3
-        line, = ax.plot(t, f_t, lw=1.4, label=curve_label(h) + ("" if h.complete else " (incomplete)"))
+        t = H["travel"][sheared]
+        line = _curve(ax, h, t, H["tangential_force"][sheared] * 1e3)
         static = h.summary.get("static_traction")
         if isinstance(static, float) and static == static:
-            t_s = h.summary["static_traction_travel"]
-            ax.plot(t_s, static * 1e3, "o", color=line.get_color(), ms=6)
-            ax.annotate(f"{static * 1e3:.4g} mN", (t_s, static * 1e3), textcoords="offset points",
-                        xytext=(6, -12), fontsize=8, color=line.get_color())
+            _mark(ax, line, h.summary["static_traction_travel"], static * 1e3, -12)
         mu = h.config.cohesive.friction
         if mu > 0:
-            limit = -mu * H["force"][sheared] * 1e3
-            ax.plot(t, limit, "--", lw=0.9, color=line.get_color(), alpha=0.7)
-        units.add(h.attrs.get("force_unit_of", "pillar"))
-    per = "per pillar" if units == {"pillar"} else ("whole probe" if units == {"probe"} else "per pillar / probe")
-    ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.margins(x=0.05, y=0.1)
-    ax.set_xlabel("travel t (mm) along loading.shear_direction")
-    ax.set_ylabel(f"tangential force F_t (mN, {per}); dashed: mu F_n")
-    ax.legend(fontsize=8, loc="best")
-    ax.grid(alpha=0.3)
-    if not own or path is None:
-        return ax
-    path = os.fspath(path)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+            ax.plot(t, -mu * H["force"][sheared] * 1e3, "--", lw=0.9, color=line.get_color(), alpha=0.7)
+    return _finish(plt, fig, ax, own, path, "travel t (mm) along loading.shear_direction",
+                   f"tangential force F_t (mN, {_per(histories)}); dashed: mu F_n", 0.05)
 
 
 # --- offline webgui scenes ---------------------------------------------------------------------

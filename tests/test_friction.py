@@ -18,6 +18,7 @@ from ngrve.config import load_config
 from ngrve.errors import ConfigError
 from ngrve.io.results import open_history
 from ngrve.physics.friction import friction_potential
+from ngrve.reference import sliding_block_stiffness
 from ngrve.simulate import resume, simulate
 from ngrve.solve.shear import traction_summary
 
@@ -39,6 +40,13 @@ def block(tmp_path_factory):
     sim = simulate(load_config(None, BLOCK), str(path))
     assert sim.result.completed and sim.result.reason == "sheared", sim.result.reason
     return path, sim
+
+
+def _stiffness(sim) -> float:
+    """The sliding block's stick stiffness k (N/mm) of a run (ngrve.reference)."""
+    c = sim.config
+    return sliding_block_stiffness(c.geometry.cell_area, c.geometry.substrate_thickness,
+                                   c.material.shear_modulus, sim.problem.friction.stiffness)
 
 
 def test_potential_is_the_return_map():
@@ -87,10 +95,7 @@ def test_sliding_block_sticks_then_slides_at_mu_fn(block):
     r = sim.result
     config = sim.config
     area = config.geometry.cell_area
-    H = config.geometry.substrate_thickness
-    mu_s = config.material.shear_modulus
-    eps = sim.problem.friction.stiffness
-    k = area / (H / mu_s + 1 / eps)
+    k = _stiffness(sim)
     shear = [rec for rec in r.history if rec.phase == "shear"]
     f_n = -shear[0].force
     assert f_n == pytest.approx(config.loading.preload, rel=0.02)
@@ -213,9 +218,7 @@ def test_reverse_and_pull_after_shear(block):
     back = [rec for rec in r.history if rec.phase == "reverse"]
     assert all(rec.slip_area == 0 for rec in back)
     assert back[-1].travel == 0.0
-    config = sim.config
-    k = config.geometry.cell_area / (config.geometry.substrate_thickness / config.material.shear_modulus
-                                     + 1 / sim.problem.friction.stiffness)
+    k = _stiffness(sim)
     limit = MU * -back[-1].force
     assert back[-1].tangential_force == pytest.approx(limit - k * 0.06, abs=1e-3 * limit)
     assert back[-1].tangential_force < 0

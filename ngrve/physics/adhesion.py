@@ -275,12 +275,12 @@ class AdhesionProblem:
         gfu = self.field.gfu
         if predictor == "free":
             gfu.vec[:] = 0.0
-            gfu.components[self.pull].vec.data = d * self._ones_pull()
+            gfu.components[self.pull].vec.data = d * self._ones(self.pull)
             if self.travel != 0.0:  # the substrate translated with the sheared grip
                 for k, c_k in enumerate(self.shear_direction):
                     gfu.components[k].vec.data = (self.travel * c_k) * self._ones(k)
         elif predictor == "rigid":
-            gfu.components[self.pull].vec.data += (d - self.grip_displacement) * self._ones_pull()
+            gfu.components[self.pull].vec.data += (d - self.grip_displacement) * self._ones(self.pull)
         else:
             raise ValueError(f"predictor: unknown {predictor!r} (allowed: rigid, free)")
         self.grip_displacement = d
@@ -302,9 +302,6 @@ class AdhesionProblem:
         increment = gfu.vec.CreateVector()
         increment.data = (t - self.travel) * self.travel_indicator.vec
         return increment
-
-    def _ones_pull(self):
-        return self._ones(self.pull)
 
     def _ones(self, k: int):
         ones = self.field.gfu.components[k].vec.CreateVector()

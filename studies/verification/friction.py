@@ -61,8 +61,8 @@ def sliding_block() -> dict:
     sim = simulate(load_config(None, BLOCK), str(OUT / "friction_block.h5"))
     wall = time.perf_counter() - t0
     c = sim.config
-    area, H, mu_s = c.geometry.cell_area, c.geometry.substrate_thickness, c.material.shear_modulus
-    k = area / (H / mu_s + 1 / sim.problem.friction.stiffness)
+    k = reference.sliding_block_stiffness(c.geometry.cell_area, c.geometry.substrate_thickness,
+                                          c.material.shear_modulus, sim.problem.friction.stiffness)
     shear = [r for r in sim.result.history if r.phase == "shear"]
     stick = [r for r in shear if r.slip_area == 0]
     slide = [r for r in shear if r.stick_area == 0 and r.slip_area > 0]
