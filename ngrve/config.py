@@ -102,6 +102,19 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
         damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
         Unbonded contact is frictionless unless ``friction`` > 0.
+    ``mixed_mode = "effective"``
+        How opening and slip share the damage (:mod:`ngrve.physics.cohesive`): ``"effective"``
+        (the law on the effective separation sqrt(delta+^2 + beta s^2): one fracture energy
+        ``work`` in every mode, as before) | ``"bk"`` (a mode-II energy ``work_shear`` of its
+        own, mixed by the Benzeggagh-Kenane rule w_c = w + (w_II - w) B^eta in the shear share
+        B of the elastic energy; the law is scaled self-similarly, so the shear strength is
+        sqrt(beta w_II / w) sigma and the stiffness does not change).
+    ``work_shear = 0.0``
+        N/mm, > 0 with ``mixed_mode = "bk"`` (and 0, unused, otherwise): the mode-II fracture
+        energy w_II.
+    ``bk_exponent = 2.0``
+        Dimensionless, 1 <= eta <= 10: the Benzeggagh-Kenane exponent, the weight of the mode
+        mixity (1: w_c linear in B; larger: the normal energy holds to larger shear shares).
     ``friction = 0.0``
         >= 0: Coulomb friction coefficient mu on contact, bonded or not (0 = frictionless, as
         before): penalty-regularised stick/slip with the slip bound mu times the contact
@@ -344,6 +357,7 @@ PresetName = Literal["czm1", "czm2", "czm3", "czm4", "none"]
 TissueName = Literal["none", "neural", "pvc", "aorta", "bowel"]  # ngrve.tissues.TISSUES
 Law = Literal["bilinear", "exponential", "tabulated"]
 Activation = Literal["contact", "footprint", "always", "none"]
+MixedMode = Literal["effective", "bk"]
 Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening", "riks"]
 LineSearch = Literal["backtracking", "none"]
@@ -613,6 +627,9 @@ class CohesiveConfig(_Section, BilinearOpenings):
     smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
     contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     shear_ratio: float = field(default=1.0, metadata=_at_least(0))
+    mixed_mode: MixedMode = "effective"
+    work_shear: float = field(default=0.0, metadata=_at_least(0, "N/mm"))
+    bk_exponent: float = field(default=2.0, metadata=_at_least(1))
     friction: float = field(default=0.0, metadata=_at_least(0))
     friction_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
     viscosity: float = field(default=0.0, metadata=_at_least(0, "N s/mm^3"))
@@ -667,8 +684,19 @@ class CohesiveConfig(_Section, BilinearOpenings):
         """Cohesive-zone length E* w / sigma^2 (mm) for a plane-strain modulus E_star (MPa)."""
         return cohesive_zone_length(E_star, self.work, self.strength)
 
+    def _check_mixed_mode(self) -> None:
+        if self.mixed_mode == "bk" and self.work_shear <= 0:
+            raise ConfigError(self._key("work_shear"), f'must be > 0 N/mm with mixed_mode = "bk" '
+                              f"(the mode-II fracture energy), got {self.work_shear!r}")
+        if self.mixed_mode != "bk" and self.work_shear != 0:
+            raise ConfigError(self._key("work_shear"), f'is for mixed_mode = "bk" only (mixed_mode '
+                              f"is {self.mixed_mode!r}), got {self.work_shear!r}")
+        if self.bk_exponent > 10:
+            raise ConfigError(self._key("bk_exponent"), f"must be in [1, 10], got {self.bk_exponent!r}")
+
     def _check(self) -> None:
         self._check_tables()
+        self._check_mixed_mode()
         if self.preset != "none":
             preset = COHESIVE_PRESETS[self.preset]
             for spec in fields(self):

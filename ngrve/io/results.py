@@ -183,7 +183,7 @@ class History:
 
         from geometry.names import interface_region
 
-        from ngrve.physics.cohesive import make_law
+        from ngrve.physics.cohesive import make_law, mode_mixity
         from ngrve.physics.interface import Interface
         from ngrve.physics.surfaces import rigid_surface
 
@@ -193,7 +193,7 @@ class History:
         order = int(self.attrs.get("interface_rule_order", 2 * cfg.mesh.order))
         law = make_law(cfg.cohesive)
         interface = Interface(field_, rigid_surface(cfg), law, cfg.cohesive.activation,
-                              0.0, cfg.cohesive.shear_ratio,
+                              0.0, mode_mixity(cfg.cohesive),
                               state.mesh.Boundaries(interface_region(cfg.geometry.model)),
                               cfg.mesh.order, rule_order=order)
         m = np.asarray(arrays["max_separation" if "max_separation" in arrays else "max_opening"])

@@ -48,7 +48,7 @@ import numpy as np
 
 from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
-from ngrve.physics.cohesive import contact_potential, damage_potential, effective_separation, make_law
+from ngrve.physics.cohesive import cohesive_potential, contact_potential, make_law, mode_mixity
 from ngrve.config import Config
 from ngrve.physics.compiled import energies_for
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk_request
@@ -158,7 +158,7 @@ class AdhesionProblem:
         K_c = c.contact_stiffness or max(CONTACT_STIFFNESS[0] * c.stiffness,
                                          CONTACT_STIFFNESS[1] * self.mu / h)
         self.interface = Interface(self.field, rigid_surface(config), make_law(c),
-                                   c.activation, K_c, c.shear_ratio, self.region, config.mesh.order,
+                                   c.activation, K_c, mode_mixity(c), self.region, config.mesh.order,
                                    interface_rule_order(config.mesh.order, mesh.dim,
                                                         config.mesh.interface_order))
         self.law = self.interface.law
@@ -348,9 +348,9 @@ class AdhesionProblem:
         f, itf = self.field, self.interface
         u, _ = f.split()
         w = f.volume_weight()
-        e = effective_separation(itf.gap(u), itf.slip2(u), itf.shear_ratio, self.law)
         parts = {"contact": contact_potential(self.law, itf.gap(u), itf.penalty),
-                 "cohesive": itf.b * damage_potential(self.law, e, itf.m)}
+                 "cohesive": itf.b * cohesive_potential(self.law, itf.gap(u), itf.slip2(u), itf.m,
+                                                        itf.mixity)}
         if self.friction is not None:
             parts["friction"] = self.friction.potential(u)
         forms = {}

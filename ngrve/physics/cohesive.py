@@ -14,7 +14,25 @@ delta- = min(delta, 0) and the shear ratio beta = K_t / K,
 The first term is frictionless non-penetration (stiffness K_c, its onset rounded over
 ec = eps / 10 and shifted so that no force acts at a positive gap); the second the
 law on the effective separation, for bonded points only (b = 1), so the fracture energy w is
-the same in opening and in shear and both tractions soften together.
+the same in opening and in shear and both tractions soften together
+(``cohesive.mixed_mode = "effective"``, the default).
+
+``mixed_mode = "bk"``: a mode-II fracture energy w_II of its own (``cohesive.work_shear``),
+mixed by Benzeggagh and Kenane's rule (Compos. Sci. Technol. 56, 1996, 439) in the mode share
+B = beta |s|^2 / delta_e^2 (the shear part of the elastic energy) with the exponent eta
+(``cohesive.bk_exponent``, the mode-mixity weight):
+
+    w_c(B) = w + (w_II - w) B^eta,   l^2 = w_c(B) / w,
+    phi = K_c Q_ec(-delta - ec) + b l^2 phi_d(delta_e / l; m)
+
+The law is scaled self-similarly in each mode: its stiffness K and its shape are kept (the
+elastic part l^2 K (e / l)^2 / 2 = K e^2 / 2 does not see the mode), the onset opening and
+the strength scale by l and the work by l^2, so pure shear softens from the strength
+sqrt(beta w_II / w) sigma with the work w_II, and every mixity with w_c(B). The history m is the
+largest normalised separation delta_e / l: the secant unloading stiffness k_s(m) is then the
+same in every mode, and damage only grows (a point damaged in opening is as weak in shear).
+phi is a function of (delta, s) only, so NGSolve derives traction and tangent as for the
+default law; w_II = w gives l = 1 and the default law exactly.
 
 Bilinear law (work w, strength sigma, stiffness K; delta0 = sigma/K, deltaf = 2 w / sigma):
 
@@ -262,14 +280,6 @@ class TabulatedLaw:
         return tuple((p[i + 1] - p[i]) / (x[i + 1] - x[i]) for i in range(len(x) - 1))
 
 
-def effective_separation(delta, slip2, shear_ratio: float, law):
-    """delta_e = sqrt(max(delta, 0)^2 + beta |s|^2), guarded at 0 by 1e-9 of the peak opening."""
-    dpos = maximum(delta, 0 * delta)
-    guard = (1e-9 * law.peak_opening) ** 2
-    e2 = dpos * dpos + shear_ratio * slip2 + guard
-    return ng.sqrt(e2) if _is_cf(e2) else np.sqrt(e2)
-
-
 def damage_potential(law, e, m):
     """phi_d(e; m): the law with secant unloading past the peak (module docstring)."""
     peak = law.peak_opening
@@ -278,6 +288,73 @@ def damage_potential(law, e, m):
     beyond = 0.5 * k_s * m_eff * m_eff + law.potential(e) - law.potential(m_eff)
     damaged = if_pos(e - m_eff, beyond, 0.5 * k_s * e * e)
     return if_pos(m - peak, damaged, law.potential(e))
+
+
+
+@dataclass(frozen=True)
+class ModeMixity:
+    """How slip enters the damage (module docstring): the shear ratio beta = K_t / K, and the
+    mode-II fracture energy over the normal one, w_II / w (1: one energy in every mode), mixed
+    with the Benzeggagh-Kenane exponent eta."""
+
+    shear_ratio: float = 1.0
+    shear_work_ratio: float = 1.0
+    exponent: float = 2.0
+
+    @property
+    def scaled(self) -> bool:
+        """Whether the mode changes the law (w_II != w)."""
+        return self.shear_work_ratio != 1.0
+
+
+MODE_SHARE_GUARD = 1e-9  # added to B before B^eta: its derivatives stay finite at pure opening
+
+
+def mode_mixity(cohesive) -> ModeMixity:
+    """The :class:`ModeMixity` of a :class:`~ngrve.config.CohesiveConfig`."""
+    if cohesive.mixed_mode == "bk":
+        return ModeMixity(cohesive.shear_ratio, cohesive.work_shear / cohesive.work, cohesive.bk_exponent)
+    return ModeMixity(cohesive.shear_ratio)
+
+
+def _mixity(mixity) -> ModeMixity:
+    return mixity if isinstance(mixity, ModeMixity) else ModeMixity(float(mixity))
+
+
+def _separation2(delta, slip2, beta: float, law):
+    """delta_e^2 = max(delta, 0)^2 + beta |s|^2 + (1e-9 of the peak opening)^2 (the guard at 0)."""
+    dpos = maximum(delta, 0 * delta)
+    guard = (1e-9 * law.peak_opening) ** 2
+    return dpos * dpos + beta * slip2 + guard
+
+
+def _sqrt(x):
+    return ng.sqrt(x) if _is_cf(x) else np.sqrt(x)
+
+
+def mode_scale2(delta, slip2, mixity, law):
+    """l^2 = w_c(B) / w = 1 + (w_II / w - 1) B^eta, B = beta |s|^2 / delta_e^2 (1 where the
+    mode does not change the law)."""
+    mixity = _mixity(mixity)
+    if not mixity.scaled:
+        return 1.0
+    B = mixity.shear_ratio * slip2 / _separation2(delta, slip2, mixity.shear_ratio, law) + MODE_SHARE_GUARD
+    return 1.0 + (mixity.shear_work_ratio - 1.0) * B ** mixity.exponent
+
+
+def effective_separation(delta, slip2, mixity, law):
+    """The separation that drives damage, delta_e / l (module docstring; delta_e itself where the
+    mode does not change the law). ``mixity``: a :class:`ModeMixity`, or the shear ratio beta."""
+    mixity = _mixity(mixity)
+    e = _sqrt(_separation2(delta, slip2, mixity.shear_ratio, law))
+    return e / _sqrt(mode_scale2(delta, slip2, mixity, law)) if mixity.scaled else e
+
+
+def cohesive_potential(law, delta, slip2, m, mixity):
+    """l^2 phi_d(delta_e / l; m) (N/mm), the bonded part of phi (module docstring)."""
+    e = effective_separation(delta, slip2, mixity, law)
+    scale2 = mode_scale2(delta, slip2, mixity, law)
+    return scale2 * damage_potential(law, e, m) if _mixity(mixity).scaled else damage_potential(law, e, m)
 
 
 CONTACT_ROUNDING = 0.1  # contact onset rounded over 0.1 eps, shifted to start at delta = 0
@@ -305,19 +382,21 @@ def contact_pressure(law, delta, penalty: float):
     return penalty * ramp(-delta - ec, ec)
 
 
-def interface_potential(law, delta, slip2, m, bonded, penalty: float, shear_ratio: float):
-    """phi(delta, s; m, b) of the module docstring; ``m`` and ``bonded`` are history fields."""
-    e = effective_separation(delta, slip2, shear_ratio, law)
-    return contact_potential(law, delta, penalty) + bonded * damage_potential(law, e, m)
+def interface_potential(law, delta, slip2, m, bonded, penalty: float, mixity):
+    """phi(delta, s; m, b) of the module docstring; ``m`` and ``bonded`` are history fields,
+    ``mixity`` a :class:`ModeMixity` (or the shear ratio beta)."""
+    return contact_potential(law, delta, penalty) + bonded * cohesive_potential(law, delta, slip2, m, mixity)
 
 
-def dissipated_energy_density(law, m, bonded):
+def dissipated_energy_density(law, m, bonded, scale2=1.0):
     """Energy dissipated per unit area at a point with history m (N/mm): the work of the law up
-    to m minus the elastic energy on the secant, zero below the peak."""
+    to m minus the elastic energy on the secant, zero below the peak; ``scale2`` l^2 of the
+    mode mixity now (``mixed_mode = "bk"``: exact for a point whose mixity stayed as it is while
+    it damaged)."""
     peak = law.peak_opening
     m_eff = maximum(m, 0 * m + peak)
     lost = law.potential(m_eff) - 0.5 * law.traction(m_eff) * m_eff
-    return bonded * if_pos(m - peak, lost, 0 * m)
+    return bonded * scale2 * if_pos(m - peak, lost, 0 * m)
 
 
 def make_law(cohesive):

@@ -43,7 +43,8 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
-from ngrve.physics.cohesive import dissipated_energy_density, effective_separation, interface_potential
+from ngrve.physics.cohesive import (ModeMixity, dissipated_energy_density, effective_separation,
+                                    interface_potential, mode_scale2)
 
 log = logging.getLogger(__name__)
 
@@ -146,19 +147,21 @@ class Interface:
     ``surface`` is the rigid surface (:func:`ngrve.physics.surfaces.rigid_surface`), ``law`` the
     cohesive law, ``activation`` one of "contact", "footprint", "always", "none" (footprint:
     the points touching at first contact bond then, no others later), ``penalty`` the contact
-    stiffness K_c (N/mm^3), ``shear_ratio`` beta, ``region`` the interface boundary, ``order``
+    stiffness K_c (N/mm^3), ``mixity`` the :class:`~ngrve.physics.cohesive.ModeMixity` (or the
+    shear ratio beta alone), ``region`` the interface boundary, ``order``
     the element order (``rule_order``: the quadrature order of the history, default
     :func:`interface_rule_order`).
     """
 
-    def __init__(self, field, surface, law, activation: str, penalty: float, shear_ratio: float,
+    def __init__(self, field, surface, law, activation: str, penalty: float, mixity,
                  region, order: int, rule_order: int | None = None):
         self.field = field
         self.surface = surface
         self.law = law
         self.activation = activation
         self.penalty = penalty
-        self.shear_ratio = shear_ratio
+        self.mixity = mixity if isinstance(mixity, ModeMixity) else ModeMixity(float(mixity))
+        self.shear_ratio = self.mixity.shear_ratio
         self.axisymmetric = field.axisymmetric
         self.history = InterfaceHistory(field.mesh, region, order, rule_order)
         self.region = region
@@ -169,6 +172,8 @@ class Interface:
         # compiled CFs of the current solution (they follow gfu in place)
         self.gap_cf = self.gap(u).Compile()
         self.separation_cf = self.separation(u).Compile()
+        self.scale2_cf = (mode_scale2(self.gap(u), self.slip2(u), self.mixity, law).Compile()
+                          if self.mixity.scaled else 1.0)  # l^2 of the mode mixity now
         self.bond_cfs = [cf.Compile() for cf in list(self.position(u)) + self._normal(u)]
         x = self.position(u)
         beside = (self.surface.beside_axisymmetric(*x) if self.axisymmetric
@@ -211,7 +216,7 @@ class Interface:
 
     def separation(self, u):
         """Effective separation e (CF) that drives damage."""
-        return effective_separation(self.gap(u), self.slip2(u), self.shear_ratio, self.law)
+        return effective_separation(self.gap(u), self.slip2(u), self.mixity, self.law)
 
     def _normal(self, u):
         """Central-difference gradient of g at X + u (CFs), unit length."""
@@ -229,7 +234,7 @@ class Interface:
     def potential(self, u):
         """phi(g, s; m, b) (N/mm; CF) of the displacement ``u`` (trial functions)."""
         return interface_potential(self.law, self.gap(u), self.slip2(u), self.m, self.b,
-                                   self.penalty, self.shear_ratio)
+                                   self.penalty, self.mixity)
 
     # --- values at the history's points --------------------------------------------------------
     def gap_values(self) -> np.ndarray:
@@ -335,7 +340,7 @@ class Interface:
         damaged = integral(self.b * ng.IfPos(self.m - law.peak_opening, 1.0, 0.0))
         open_bonded = integral(self.b * ng.IfPos(law.separation_opening - self.m, 1.0, 0.0)
                                * ng.IfPos(law.separation_opening - self.separation_cf, 1.0, 0.0))
-        dissipated = integral(dissipated_energy_density(law, self.m, self.b))
+        dissipated = integral(dissipated_energy_density(law, self.m, self.b, self.scale2_cf))
         return InterfaceState(contact, bonded, damaged, open_bonded, dissipated, change)
 
     def backing_contact_area(self) -> float:
