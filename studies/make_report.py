@@ -65,6 +65,10 @@ STUDIES = [
      "The paper measures normal pull-off only and leaves lateral friction 'a topic of future "
      "investigation'; its Sec. 4 guesses that traction comes from the substrate deforming "
      "between the pillars."),
+    ("traction", [], "Traction of the Table 2 treads (paper Sec. 4, not in its study)",
+     "The paper leaves lateral friction 'a topic of future investigation' and guesses (Sec. 4, "
+     "Fig. 10) that traction comes from the substrate deforming between the pillars, so that an "
+     "optimal spacing and aspect ratio exist for each tissue stiffness."),
     ("speed_accuracy", [], "Speed against accuracy", ""),
     ("stability", [], "Where the solution methods fail",
      "The paper used dynamic implicit steps 'because of convergence difficulties during separation' "
@@ -135,7 +139,7 @@ def targets(out: pathlib.Path = OUT) -> str:
             "| target | asked | measured | met |\n|---|---|---|---|\n" + "\n".join(rows) + "\n")
 
 
-GROUPS = ("verification", "parametric", "benchmarks", "design")  # the folders of the study scripts
+GROUPS = ("verification", "parametric", "benchmarks", "design", "traction")  # the folders of the study scripts
 
 
 def study_path(name: str) -> pathlib.Path:

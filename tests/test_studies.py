@@ -1,6 +1,7 @@
 """Study scripts run in their fast mode and their figures are checked (examples are tests)."""
 
 import importlib.util
+import math
 import pathlib
 
 import numpy as np
@@ -599,3 +600,26 @@ def test_friction_fast():
     assert block["onset"][0] < block["expected_onset"] <= block["onset"][1]
     assert block["balance"] < 1e-6
     assert (STUDIES / "out" / "friction_fast.md").stat().st_size > 200
+
+
+def test_traction_fast():
+    """studies/traction/traction.py --fast (configuration 5 at 2 el/r): the split of F_t into
+    friction, interlocking and cohesive shear sums to F_t within round-off (1e-9 N against F_t of
+    order 1e-5 N) at every shear step; without friction the friction part is exactly zero and
+    the unbonded tread has no gross sliding to report; with mu = 0.3 it slides, its friction
+    part there carrying mu F_n within 5% (the rest of the contact force is on the rim, whose
+    inclined normal turns part of the friction out of the travel), and the adhesive run is
+    pulled off after its shear."""
+    report = _load("traction").main(["--fast"])
+    rows = {(r["grid"], r["mu"]): r for r in report["rows"]}
+    for r in report["rows"]:
+        assert r["split_residual"] < 1e-9, r
+    dry, wet = rows[("treads", 0.0)], rows[("treads", 0.3)]
+    assert dry["reason"] == wet["reason"] == "sheared"
+    assert dry["traction_friction_share"] == 0.0
+    assert math.isnan(dry["sliding_traction"])
+    assert math.isfinite(wet["sliding_traction"]) and wet["sliding_traction"] > 0
+    assert wet["sliding_friction_part"] == pytest.approx(0.3, rel=0.05)
+    bonded = rows[("adhesive", 0.3)]
+    assert bonded["reason"] == "separated" and 0.5 < bonded["pull_off_ratio"] < 1.5
+    assert (STUDIES / "out" / "traction_fast.md").stat().st_size > 500
