@@ -428,7 +428,7 @@ def main(argv=None) -> dict:
     figure = plot([r for r in rows if r["grid"] == "treads"], OUT / f"{name}.png")
     (OUT / f"{name}.md").write_text(
         "# Traction of the Table 2 treads\n\n" + "\n".join(lines) + "\n\n" + text + "\n\n"
-        + "## The paper's guess\n\n" + "\n".join(answers) + f"\n\n![traction]({pathlib.Path(figure).name})\n")
+        + "**The paper's guess.** " + "\n".join(answers) + f"\n\n![traction]({pathlib.Path(figure).name})\n")
     report = {"rows": rows, "series": series, "wall": wall, "lines": lines, "answers": answers,
               "figure": figure}
     (OUT / f"{name}.json").write_text(json.dumps(report, indent=1, default=str))
