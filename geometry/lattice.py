@@ -30,6 +30,17 @@ CELL_KINDS = ("wedge", "triangle", "periodic", "axisym")
 SPACING_READINGS = ("gap", "pitch")
 SQRT3 = math.sqrt(3.0)
 
+# the paper's Table 2 (mm): pillar radius, edge-to-edge gaps, heights (h/2r = 0.25, 0.5, 1)
+TABLE2_RADIUS = 0.070
+TABLE2_GAPS = (0.128, 0.256, 0.512)
+TABLE2_HEIGHTS = (0.035, 0.070, 0.140)
+
+
+def table2_configuration(gap: float, height: float) -> int:
+    """The paper's numbering of Table 2: 1-3 at s = 0.128 (h/2r = 0.25, 0.5, 1), 4-6 at 0.256,
+    7-9 at 0.512."""
+    return 3 * TABLE2_GAPS.index(gap) + TABLE2_HEIGHTS.index(height) + 1
+
 
 def lattice_pitch(spacing: float, pillar_radius: float, spacing_is: str = "gap") -> float:
     """Centre-to-centre distance of neighbouring pillars (mm): ``spacing + 2 pillar_radius`` if

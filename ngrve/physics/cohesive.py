@@ -290,7 +290,6 @@ def damage_potential(law, e, m):
     return if_pos(m - peak, damaged, law.potential(e))
 
 
-
 @dataclass(frozen=True)
 class ModeMixity:
     """How slip enters the damage (module docstring): the shear ratio beta = K_t / K, and the
@@ -317,7 +316,8 @@ def mode_mixity(cohesive) -> ModeMixity:
     return ModeMixity(cohesive.shear_ratio)
 
 
-def _mixity(mixity) -> ModeMixity:
+def as_mixity(mixity) -> ModeMixity:
+    """``mixity`` itself, or the :class:`ModeMixity` of the shear ratio beta alone."""
     return mixity if isinstance(mixity, ModeMixity) else ModeMixity(float(mixity))
 
 
@@ -332,29 +332,41 @@ def _sqrt(x):
     return ng.sqrt(x) if _is_cf(x) else np.sqrt(x)
 
 
+def _scale2(slip2, e2, mixity: ModeMixity):
+    """l^2 = 1 + (w_II / w - 1) B^eta of a scaled mixity, B = beta |s|^2 / delta_e^2."""
+    B = mixity.shear_ratio * slip2 / e2 + MODE_SHARE_GUARD
+    return 1.0 + (mixity.shear_work_ratio - 1.0) * B ** mixity.exponent
+
+
 def mode_scale2(delta, slip2, mixity, law):
     """l^2 = w_c(B) / w = 1 + (w_II / w - 1) B^eta, B = beta |s|^2 / delta_e^2 (1 where the
     mode does not change the law)."""
-    mixity = _mixity(mixity)
+    mixity = as_mixity(mixity)
     if not mixity.scaled:
         return 1.0
-    B = mixity.shear_ratio * slip2 / _separation2(delta, slip2, mixity.shear_ratio, law) + MODE_SHARE_GUARD
-    return 1.0 + (mixity.shear_work_ratio - 1.0) * B ** mixity.exponent
+    return _scale2(slip2, _separation2(delta, slip2, mixity.shear_ratio, law), mixity)
+
+
+def _separation_and_scale2(delta, slip2, mixity: ModeMixity, law):
+    """(delta_e / l, l^2), l^2 = 1 where the mode does not change the law."""
+    e2 = _separation2(delta, slip2, mixity.shear_ratio, law)
+    if not mixity.scaled:
+        return _sqrt(e2), 1.0
+    scale2 = _scale2(slip2, e2, mixity)
+    return _sqrt(e2) / _sqrt(scale2), scale2
 
 
 def effective_separation(delta, slip2, mixity, law):
     """The separation that drives damage, delta_e / l (module docstring; delta_e itself where the
     mode does not change the law). ``mixity``: a :class:`ModeMixity`, or the shear ratio beta."""
-    mixity = _mixity(mixity)
-    e = _sqrt(_separation2(delta, slip2, mixity.shear_ratio, law))
-    return e / _sqrt(mode_scale2(delta, slip2, mixity, law)) if mixity.scaled else e
+    return _separation_and_scale2(delta, slip2, as_mixity(mixity), law)[0]
 
 
 def cohesive_potential(law, delta, slip2, m, mixity):
     """l^2 phi_d(delta_e / l; m) (N/mm), the bonded part of phi (module docstring)."""
-    e = effective_separation(delta, slip2, mixity, law)
-    scale2 = mode_scale2(delta, slip2, mixity, law)
-    return scale2 * damage_potential(law, e, m) if _mixity(mixity).scaled else damage_potential(law, e, m)
+    mixity = as_mixity(mixity)
+    e, scale2 = _separation_and_scale2(delta, slip2, mixity, law)
+    return scale2 * damage_potential(law, e, m) if mixity.scaled else damage_potential(law, e, m)
 
 
 CONTACT_ROUNDING = 0.1  # contact onset rounded over 0.1 eps, shifted to start at delta = 0

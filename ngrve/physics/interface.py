@@ -43,7 +43,7 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
-from ngrve.physics.cohesive import (ModeMixity, dissipated_energy_density, effective_separation,
+from ngrve.physics.cohesive import (as_mixity, dissipated_energy_density, effective_separation,
                                     interface_potential, mode_scale2)
 
 log = logging.getLogger(__name__)
@@ -160,8 +160,7 @@ class Interface:
         self.law = law
         self.activation = activation
         self.penalty = penalty
-        self.mixity = mixity if isinstance(mixity, ModeMixity) else ModeMixity(float(mixity))
-        self.shear_ratio = self.mixity.shear_ratio
+        self.mixity = as_mixity(mixity)
         self.axisymmetric = field.axisymmetric
         self.history = InterfaceHistory(field.mesh, region, order, rule_order)
         self.region = region

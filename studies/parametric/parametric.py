@@ -40,6 +40,7 @@ import pathlib
 import statistics
 import time
 
+from geometry.lattice import TABLE2_GAPS, TABLE2_HEIGHTS, TABLE2_RADIUS, table2_configuration
 from ngrve.config import Config, load_config
 from ngrve.io.results import open_history
 from ngrve.solve.protocol import PAST_PEAK
@@ -47,15 +48,11 @@ from ngrve.sweep import load_study, sweep
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 RUNS = OUT / "parametric"  # one folder of run files per reading and preset (--runs)
-SPACINGS = (0.128, 0.256, 0.512)
-HEIGHTS = (0.035, 0.070, 0.140)  # h/2r = 0.25, 0.5, 1
-RADIUS = 0.070
+SPACINGS, HEIGHTS, RADIUS = TABLE2_GAPS, TABLE2_HEIGHTS, TABLE2_RADIUS  # the paper's Table 2
 BACKING = 1.2  # contact area above BACKING x pi r^2 per pillar: the backing layer is touched
 
 
-def configuration(spacing: float, height: float) -> int:
-    """Table 2 numbering: 1-3 at s = 0.128 (h/2r = 0.25, 0.5, 1), 4-6 at 0.256, 7-9 at 0.512."""
-    return 3 * SPACINGS.index(spacing) + HEIGHTS.index(height) + 1
+configuration = table2_configuration  # the paper's numbering of Table 2, 1-9
 
 
 def mesh_key(meshes) -> str:

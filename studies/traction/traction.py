@@ -60,15 +60,14 @@ import time
 
 import numpy as np
 
+from geometry.lattice import TABLE2_GAPS, TABLE2_HEIGHTS, TABLE2_RADIUS, table2_configuration
 from ngrve.estimate import richardson
 from ngrve.io.results import open_history
 from ngrve.sweep import sweep
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
 RUNS = OUT / "traction"
-SPACINGS = (0.128, 0.256, 0.512)
-HEIGHTS = (0.035, 0.070, 0.140)  # h/2r = 0.25, 0.5, 1
-RADIUS = 0.070
+SPACINGS, HEIGHTS, RADIUS = TABLE2_GAPS, TABLE2_HEIGHTS, TABLE2_RADIUS  # the paper's Table 2
 PRELOADS = (6e-5, 1.2e-4)        # N per pillar: half the paper's, and the paper's
 FRICTIONS = (0.0, 0.3)
 TRAVEL = 0.06                    # mm: past the onset of gross sliding of the unbonded treads (0.035-0.04)
@@ -79,9 +78,7 @@ FILLET = 0.02                    # mm, rim radius (the default 7 um stalls at gr
 SPLIT = ("traction_friction", "traction_contact", "traction_cohesive")
 
 
-def configuration(spacing: float, height: float) -> int:
-    """Table 2 numbering: 1-3 at s = 0.128 (h/2r = 0.25, 0.5, 1), 4-6 at 0.256, 7-9 at 0.512."""
-    return 3 * SPACINGS.index(spacing) + HEIGHTS.index(height) + 1
+configuration = table2_configuration  # the paper's numbering of Table 2, 1-9
 
 
 def study_toml(spacings, heights, preloads, frictions, meshes, travel: float,
