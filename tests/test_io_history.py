@@ -324,7 +324,8 @@ def test_unwritable_output_is_one_line(tmp_path):
 
 
 def test_disk_full_stops_with_one_line(tmp_path, monkeypatch):
-    """An ENOSPC from HDF5 while a row is flushed stops the run with an OutputError that names
+    """An ENOSPC from HDF5 while a row or a snapshot is flushed (the 13th flush: which of the two
+    it is depends on the path's steps and peaks) stops the run with an OutputError that names
     output.file; the rows written before stay readable."""
     real_flush = h5py.File.flush
     calls = {"n": 0}
@@ -337,8 +338,7 @@ def test_disk_full_stops_with_one_line(tmp_path, monkeypatch):
 
     monkeypatch.setattr(h5py.File, "flush", flush)
     out = tmp_path / "full.h5"
-    with pytest.raises(NgrveError, match="output.file: cannot write step .*no space left|"
-                                         "output.file: cannot write step .*No space left"):
+    with pytest.raises(NgrveError, match="output.file: cannot write (step|snapshot) .*[Nn]o space left"):
         simulate(load_config(None, FAST + [f"output.file={out}"]))
     monkeypatch.setattr(h5py.File, "flush", real_flush)
     h = open_history(out)

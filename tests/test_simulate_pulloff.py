@@ -178,7 +178,8 @@ def test_axisym_pull_off_does_not_depend_on_the_grip_step():
 def test_nominal_axisym_counts():
     """Counts, not times (issues 17, 29), on one thread: the nominal axisymmetric cell at 10
     el/r takes at most 140 factorisations (the tangent predictors' included), 500 Newton
-    iterations and 2 rejected steps (measured 133, 476 and 1 over 87 accepted steps; the
+    iterations and 2 rejected steps (measured 127, 481 and 1 over 87 accepted steps, 133, 476
+    and 1 before a kept tangent's failed full step was no longer damped; the
     factorisations counted 97 while the predictors' 36 went uncounted; before the arc-length
     secant predictor and the grip-step aim of path-following 623 iterations and 18 rejected
     steps), and jumping its
@@ -191,6 +192,38 @@ def test_nominal_axisym_counts():
     assert jumped.newton_iterations <= 500 and jumped.rejected_steps <= 2
     assert jumped.newton_iterations <= 0.6 * traced.newton_iterations
     assert jumped.pull_off_force == traced.pull_off_force
+
+
+def test_contact_compression_steps_grow():
+    """Counts (issue 29): a smooth probe (R = 1 mm, czm1, 1 element in l, one thread) pressed
+    0.2 mm with steps up to 0.01 mm. Every compression step moves the contact front and costs
+    Newton iterations for its new active set whatever its size, so its steps grow on
+    iterations <= protocol.CONTACT_ITERATIONS: from 0.0025 mm x 1.5 per step to 0.01 mm, the
+    indentation takes at most 25 steps (4 to grow, 18 at the largest, and the last one cut to
+    the indentation) and 15 Newton iterations per step; before, no compression step was easy,
+    and all 80 were 0.0025 mm."""
+    from ngrve.solve.protocol import CONTACT_ITERATIONS
+
+    records = []
+
+    class Compressed(Exception):
+        pass
+
+    def stop_after_compression(rec):
+        if rec.phase != "compress":
+            raise Compressed
+        records.append(rec)
+
+    config = load_config(None, ["geometry.model=probe", "loading.preload=0", "geometry.probe_radius=1",
+                                "geometry.probe_height=1", "loading.indentation=0.2",
+                                "loading.max_step=0.01", "cohesive.preset=czm1",
+                                "mesh.elements_in_cohesive_zone=1", "solver.threads=1"])
+    with pytest.raises(Compressed):
+        simulate(config, output="", callback=stop_after_compression)
+    assert records[-1].displacement == pytest.approx(-0.2, abs=1e-12)
+    assert len(records) <= 25
+    assert max(abs(r.step_size) for r in records) == pytest.approx(0.01, rel=1e-9)
+    assert sum(r.newton_iterations for r in records) <= CONTACT_ITERATIONS * len(records)
 
 
 def test_krylov_solves_agree_with_direct_ones():

@@ -24,8 +24,11 @@ What differs between its users is a :class:`System`, the hooks of the loop:
 Tangent reuse (modified Newton, ``reuse`` = rho > 0): a factorised tangent K(U_k) is kept by the
 :class:`~ngrve.solve.linear.DirectSolver` and used again, also in the next load step, as long as
 every iteration taken with it, the first included, is a full step (alpha = 1) that reduces the
-merit by at least the factor rho (m_new <= rho m); an iteration that contracts less, or whose
-line search fails, drops it, and the next one assembles and factorises afresh. An equilibrium
+merit by at least the factor rho (m_new <= rho m); an iteration that contracts less drops it,
+and the next one assembles and factorises afresh. A kept tangent is tried at the full step only:
+where that step does not lower the merit it is not taken (nor damped: from a damped step, fresh
+tangents were damped too, 6-12 wasted iterations per compression step of the JKR probe) and the
+iteration is repeated from the same state with a fresh tangent. An equilibrium
 solve that fails with reuse is repeated from its start as full Newton (:func:`solve`); a
 bordered one is not (:func:`solve_bordered`): its failure is a fresh tangent's, and the protocol
 cuts its step instead (on the nominal wedge a full-Newton repeat converged after 3 of 17 such
@@ -319,16 +322,20 @@ def iterate(system: System, options: NewtonOptions,
         while True:
             system.move(alpha)
             m_new = system.merit()
-            if m_new <= o.tol or m_new < (1 - ARMIJO * alpha) * m or not o.line_search:
+            taken = m_new <= o.tol or m_new < (1 - ARMIJO * alpha) * m or not o.line_search
+            if taken or not fresh:  # a kept tangent is tried at the full step only
                 break
             alpha *= 0.5
             if alpha < o.min_alpha:
-                break
-        if alpha < o.min_alpha:
-            system.back()
-            if fresh:
+                system.back()
                 return result(False, it, m, "line_search")
-            linear.kept = None  # the kept tangent does not lead downhill: assemble afresh
+        if not taken:
+            # the kept tangent's full step does not lead downhill: it is not taken, damped
+            # either (from a damped step fresh tangents were damped too: JKR probe, 6-12
+            # wasted iterations per compression step), and the iteration is repeated from
+            # the same state with a fresh tangent
+            system.back()
+            linear.kept = None
             m = system.merit()
             continue
         if o.reuse <= 0 or alpha < 1 or m_new > o.reuse * m:

@@ -75,6 +75,7 @@ JUMP_STEP = 0.25       # x max_step: the grip step of a jump
 GROWTH = 1.5           # step factor after an easy step
 EASY_ITERATIONS = 4    # Newton iterations of an easy step (without tangent reuse)
 EASY_TANGENTS = 2      # fresh tangents of an easy step (with tangent reuse)
+CONTACT_ITERATIONS = 15  # Newton iterations of an easy compression step (see Protocol.growth)
 MIN_STEP = 1e-3        # x max_step: displacement steps have collapsed below it
 MIN_TIME_STEP = 1e-7   # x max_step: time steps (dynamic, viscous) shrink until inertia or
 # viscosity carries the body through an unstable detachment
@@ -344,12 +345,26 @@ class Protocol:
         in the Newton loop: the predictor's do not count, nor the cheap iterations with a kept
         tangent), else x 1; never more
         than the opening-change bound allows (``change`` of this step, 1 = at the bound:
-        x STEP_TARGET / change), so that a grown step is not rejected by that bound next."""
+        x STEP_TARGET / change), so that a grown step is not rejected by that bound next.
+
+        A compression step to an indentation is easy up to CONTACT_ITERATIONS Newton
+        iterations: each one moves the contact front, and Newton's iterations go to finding its
+        new active set, whatever the step size (JKR probe, 2.5 el/r: 11.9 iterations per step
+        at 5 um steps, 12.6 at steps grown to 20 um), so the counts above never let it grow
+        (220 steps of 5 um to the 1.1 mm indentation; grown, 57 steps, the same pull-off to 5
+        digits). Its accuracy is bounded by the opening change and where the points touched
+        (:mod:`ngrve.physics.interface`), not by the step, and the last step is cut to the
+        indentation exactly. Compression to a preload keeps the counts above: where its last
+        step lands within the preload's tolerance (PRELOAD_TOL) sets the bonded area, and
+        grown steps moved the pull-offs by up to 0.2% (the axisymmetric rim-band family at
+        7 um, the 3.5 um default row: 8e-4)."""
         reuse = self.settings.tangent_reuse
         if self.solver.method == "krylov" or reuse <= 0:
             easy = result.iterations <= EASY_ITERATIONS
         else:
             easy = result.factorizations - result.predicted <= EASY_TANGENTS
+        if self.st.phase == "compress" and self.loading.indentation > 0:
+            easy = result.iterations <= CONTACT_ITERATIONS
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow
 
