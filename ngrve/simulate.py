@@ -65,6 +65,9 @@ class Simulation:
         return s
 
 
+RISING = 0.99  # x the peak force: a run that stopped at or above it stopped before its peak
+
+
 def _ends_compression(rec: StepRecord, st: ProtocolState) -> bool:
     """The accepted step ``rec`` is the last of the compression (the preload or indentation)."""
     return rec.phase == "compress" and st.phase != "compress"
@@ -98,6 +101,24 @@ class _StateFigures:
         self.figures |= {"tissue_stretch_preload": t.stretch, "tissue_mises_preload": t.mises,
                          "contact_area_preload": contact_area,
                          "backing_contact_area_preload": self.problem.interface.backing_contact_area()}
+
+    def at_stop(self, result: RunResult) -> None:
+        """A run that stopped on an inverted element: the tissue figures of its last accepted
+        state (``tissue_*_last``: peak stretch, where it is, least J), and a warning that says
+        whether the force was still rising, i.e. the mesh, not the detachment, gave out."""
+        if result.completed or "inverted_element" not in result.reason or not result.history:
+            return
+        t = self.probe()
+        self.figures |= {"tissue_stretch_last": t.stretch, "tissue_J_last": t.least_J}
+        self.figures |= {f"tissue_stretch_last_{'xyz'[i]}": c for i, c in enumerate(t.where)}
+        force, peak = result.history[-1].force, result.pull_off_force
+        rising = force > 0 and force >= RISING * peak
+        at = ", ".join(f"{'xyz'[i]} = {c:.5g}" for i, c in enumerate(t.where))
+        log.warning("stopped on an inverted element %s: at the last converged state the largest "
+                    "stretch is %.3g at %s mm (least J %.3g)%s", "with the force still rising"
+                    if rising else "past the peak", t.stretch, at, t.least_J,
+                    ": the mesh gave out before the detachment (its elements there cannot follow "
+                    "the stretch), so the peak force is a lower bound of the pull-off" if rising else "")
 
     def finish(self) -> dict[str, float]:
         if self.peak_arrays is not None:
@@ -262,6 +283,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             if writer:
                 snapshots = _Snapshots(writer, protocol.checkpoint, config.output.snapshot_every)
             result = protocol.run()
+            figures.at_stop(result)
             if snapshots:
                 snapshots.finish()
             state_figures = figures.finish()

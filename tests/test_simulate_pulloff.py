@@ -347,3 +347,27 @@ def test_sharp_rim_separates_at_three_band_levels():
                    "solver.threads=1")
         assert sim.result.completed, (n, sim.result.reason)
         assert sim.result.pull_off_force == pytest.approx(anchor, rel=0.05), n
+
+
+def test_strong_punch_stops_on_the_rim_element_with_its_stretch(caplog):
+    """Issue 29's strong punch (axisymmetric, a = 0.05 mm, sharp rim, sigma = 0.08 MPa = 4 E*,
+    w = 3e-4 N/mm, a / l = 53, one element in l): the cohesive traction (16 mu) stretches the
+    substrate at the rim corner past what its elements follow, and the run stops on an inverted
+    element with the force still rising (measured 0.68 of Kendall's force at n = 1, 0.38 at 3,
+    0.26 at 6: a failure load falling like h^0.5 with the rim element h, as the corner's strain
+    ~ F h^-1/2 of a bonded incompressible punch; stretch 7.7-8.0 at the corner at each level).
+    The stop says so: the last state's peak stretch (> 5) lies at the rim corner (within 2 um),
+    its least J < 0.5, and the warning names the rising force."""
+    caplog.set_level("WARNING", logger="ngrve.simulate")
+    sim = _run("geometry.cell=axisym", "geometry.spacing_is=pitch", "geometry.spacing=2.67",
+               "geometry.pillar_radius=0.05", "geometry.rim_fillet=0", "geometry.substrate_thickness=1.0",
+               "cohesive.preset=none", "cohesive.work=3e-4", "cohesive.strength=0.08",
+               "cohesive.stiffness=1066.67", "loading.preload=6.3e-8", "mesh.rim_band_elements=1",
+               "solver.threads=1")
+    assert not sim.result.completed and "inverted_element" in sim.result.reason
+    f = sim.figures
+    assert f["tissue_stretch_last"] > 5
+    assert f["tissue_J_last"] < 0.5
+    assert abs(f["tissue_stretch_last_x"] - 0.05) < 2e-3 and abs(f["tissue_stretch_last_y"]) < 2e-3
+    assert any("with the force still rising" in r.getMessage() for r in caplog.records)
+    assert sim.result.history[-1].force >= 0.99 * sim.result.pull_off_force

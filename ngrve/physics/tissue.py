@@ -12,7 +12,9 @@ J = det F (= 1 to the discretisation):
 (the pressure p drops out of s). Both are taken as the largest value over the points of a Gauss
 rule of order 2 (k - 1) + 2 in every element of the substrate (k the displacement order): the
 quadrature points of the forms themselves, where the finite-element stress is most accurate, not
-the mesh vertices, where a P2 gradient jumps between elements.
+the mesh vertices, where a P2 gradient jumps between elements. The point of the peak stretch
+(reference coordinates) and the least J over the same points come with them: J falling far
+below 1 at a point marks an element the mesh can no longer follow.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ import numpy as np
 class TissueFigures:
     stretch: float   # peak principal stretch (-)
     mises: float     # peak von Mises stress (MPa)
+    where: tuple[float, ...] = ()  # reference coordinates (mm) of the peak stretch's point
+    least_J: float = float("nan")  # smallest det F over the points (1 to the discretisation)
 
 
 class TissueProbe:
@@ -41,6 +45,9 @@ class TissueProbe:
         u, _ = field.fields()
         F = field.deformation_gradient(u)
         self.C = (F.trans * F).Compile()
+        self.J = ng.Det(F).Compile()
+        X = (ng.x, ng.y, ng.z)[:mesh.dim]
+        self.X = ng.CF(X)
         B = F * F.trans
         J = ng.Det(F)
         s = mu * (B - ng.Trace(B) / 3 * ng.Id(3)) / J
@@ -48,6 +55,9 @@ class TissueProbe:
 
     def __call__(self) -> TissueFigures:
         C = np.asarray(self.C(self.points)).reshape(-1, 3, 3)
-        stretch = float(np.sqrt(np.max(np.linalg.eigvalsh(C))))
+        lam2 = np.linalg.eigvalsh(C).max(axis=1)
+        k = int(np.argmax(lam2))
         mises = float(np.max(self.mises(self.points)))
-        return TissueFigures(stretch, mises)
+        where = tuple(float(c) for c in np.asarray(self.X(self.points)).reshape(len(lam2), -1)[k])
+        least_J = float(np.min(self.J(self.points)))
+        return TissueFigures(float(np.sqrt(lam2[k])), mises, where, least_J)
