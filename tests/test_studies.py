@@ -602,6 +602,33 @@ def test_friction_fast():
     assert (STUDIES / "out" / "friction_fast.md").stat().st_size > 200
 
 
+def test_friction_mesh_series_extrapolates_the_error():
+    """studies/verification/friction.py's Cattaneo-Mindlin mesh series: a figure whose error
+    against the reference falls like h^2 over meshes of one ratio sqrt(2) (each mesh with a
+    reference of its own, as each measures its own contact radius) is extrapolated to 0 with
+    order 2; an error that changes sign between the meshes is reported as not monotone."""
+    friction = _load("friction")
+    runs = {}
+    for m in (0.5, 0.7071, 1.0):
+        rows = []
+        for x in friction.LEVELS:
+            exact_radius, exact_slip = (1 - x) ** (1 / 3), 0.01 / m  # the slip's reference per mesh
+            rows.append({"x": x, "stick_radius": exact_radius * (1 - 0.05 * (0.5 / m) ** 2),
+                         "expected_radius": exact_radius,
+                         "slip_part": exact_slip * (1 + 0.01 * (-1) ** round(2 * m)),
+                         "expected_slip": exact_slip})
+        runs[m] = {"rows": rows, "dofs": 1, "a": 0.57, "wall": 1.0}
+    table = friction.series(runs)["rows"]
+    radius = [r for r in table if r["figure"].startswith("stick radius")]
+    slip = [r for r in table if r["figure"].startswith("slip part")]
+    assert len(radius) == len(slip) == len(friction.LEVELS)
+    for r in radius:
+        assert r["extrapolated"] and r["order"] == pytest.approx(2.0, abs=2e-3)
+        assert abs(r["estimate"]) < 1e-4 and r["errors"][-1][1] == pytest.approx(-0.0125, rel=1e-9)
+    assert all(not r["extrapolated"] and r["monotone"] is False for r in slip)
+    assert "not monotone" in friction.series_report({"rows": table}, runs)
+
+
 def test_traction_fast():
     """studies/traction/traction.py --fast (configuration 5 at 2 el/r): the split of F_t into
     friction, interlocking and cohesive shear sums to F_t within round-off (1e-9 N against F_t of

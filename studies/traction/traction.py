@@ -417,8 +417,11 @@ def main(argv=None) -> dict:
         lines.append(f"- mesh series (treads, configuration 5, P = 0.12 mN, mu = 0.3) at {series['meshes']} el/r "
                      f"({series['dofs']} DOFs, {[round(w or 0) for w in series['wall']]} s): static traction "
                      + ", ".join(f"{1e3 * f:.5f}" for f in series["static_traction"]) + " mN"
-                     + f"; Richardson {1e3 * rs['estimate']:.5f} ± {1e3 * rs['error']:.5f} mN "
-                       f"(order {rs['order']:.2f}; monotone: {rs['monotone']})")
+                     + (f"; Richardson {1e3 * rs['estimate']:.5f} ± {1e3 * rs['error']:.5f} mN "
+                        f"(order {rs['order']:.2f})" if math.isfinite(rs["estimate"]) else
+                        f"; {dict([(False, 'not monotone'), (None, 'no three levels of one ratio')]).get(rs['monotone'], 'order below 1')}, "
+                        f"so no Richardson estimate; the last difference {1e3 * rs['error']:.5f} mN "
+                        f"({100 * rs['error'] / abs(series['static_traction'][-1]):.1f}% of the finest)"))
     print(text)
     print("\n".join(lines + answers))
     OUT.mkdir(exist_ok=True)

@@ -28,6 +28,14 @@ Compared, at Q / (mu P) = 0.25, 0.5, 0.75, 0.9 (interpolated between steps):
   contact sticks throughout: t = (C_b + (2 - nu) / (8 G a)) Q), so the comparison is of the
   partial-slip part, t - C_b Q, against delta(Q).
 
+The stick radius c / a = sqrt(stick share) is compared with (1 - Q / (mu P))^(1/3) too.
+
+``--mesh-series 0.5,0.707,1``: the same case at each mesh (elements per 0.07 mm in the contact
+zone; histories studies/out/cattaneo_mindlin-N.h5, a finished one is read, not run again): each
+figure's error against Cattaneo-Mindlin at each Q level and mesh, its observed order and, where
+the three finest levels are monotone at one ratio, the Richardson estimate of the error
+(:func:`ngrve.estimate.richardson`, error bar the last difference).
+
 Writes studies/out/friction.md. The target of issue 30 is 3% at a converged mesh.
 """
 
@@ -42,6 +50,7 @@ import numpy as np
 
 from ngrve import reference
 from ngrve.config import load_config
+from ngrve.estimate import richardson
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
@@ -132,7 +141,9 @@ def compare(h) -> dict:
         slip_part = travel - compliance * x * MU * P
         expected_slip = reference.mindlin_displacement(G, nu, a, x * MU * P, MU, P)
         rows.append({"x": x, "stick_share": share, "expected_share": expected_share,
-                     "share_error": share / expected_share - 1, "slip_part": slip_part,
+                     "share_error": share / expected_share - 1,
+                     "stick_radius": math.sqrt(share), "expected_radius": math.sqrt(expected_share),
+                     "radius_error": math.sqrt(share / expected_share) - 1, "slip_part": slip_part,
                      "expected_slip": expected_slip, "slip_error": slip_part / expected_slip - 1})
     hertz_a = reference.hertz_radius(5.0, reference.hertz_indentation(h.config.E_star, 5.0, P))
     return {"P": P, "a": a, "hertz_a": hertz_a, "compliance": compliance, "rows": rows,
@@ -145,12 +156,54 @@ def report(result: dict, keys: list[str]) -> str:
              f"P = {result['P']:.5g} N, contact radius a = {result['a']:.4g} mm (Hertz "
              f"{result['hertz_a']:.4g}), body compliance C_b = {result['compliance']:.4g} mm/N, "
              f"{result['dofs']} DOFs, {result['wall']:.0f} s", "",
-             "| Q / (mu P) | stick share | Cattaneo-Mindlin | error | slip part of travel mm | "
-             "Cattaneo-Mindlin | error |", "|---|---|---|---|---|---|---|"]
+             "| Q / (mu P) | stick share | Cattaneo-Mindlin | error | stick radius c / a | "
+             "Cattaneo-Mindlin | error | slip part of travel mm | Cattaneo-Mindlin | error |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         lines.append(f"| {r['x']:.2f} | {r['stick_share']:.4f} | {r['expected_share']:.4f} | "
-                     f"{100 * r['share_error']:+.1f}% | {r['slip_part']:.5f} | "
-                     f"{r['expected_slip']:.5f} | {100 * r['slip_error']:+.1f}% |")
+                     f"{100 * r['share_error']:+.1f}% | {r['stick_radius']:.4f} | "
+                     f"{r['expected_radius']:.4f} | {100 * r['radius_error']:+.1f}% | "
+                     f"{r['slip_part']:.5f} | {r['expected_slip']:.5f} | {100 * r['slip_error']:+.1f}% |")
+    return "\n".join(lines)
+
+
+SERIES_FIGURES = (("stick_radius", "expected_radius", "stick radius c / a"),
+                  ("slip_part", "expected_slip", "slip part of travel (mm)"))
+
+
+def series(results: dict[float, dict]) -> dict:
+    """Per Q level and figure: its relative error against Cattaneo-Mindlin at each mesh (the
+    reference takes each mesh's own measured contact radius a), the observed order, and the
+    Richardson estimate of that error with its bar (``results``: :func:`compare` by mesh)."""
+    table = []
+    for x in LEVELS:
+        rows = {m: next((r for r in res["rows"] if r["x"] == x), None) for m, res in results.items()}
+        if any(r is None for r in rows.values()):
+            continue
+        for key, exact_key, label in SERIES_FIGURES:
+            errors = [(m, rows[m][key] / rows[m][exact_key] - 1) for m in sorted(rows)]
+            ex = richardson(errors)
+            table.append({"x": x, "figure": label, "errors": errors, "order": ex.order,
+                          "estimate": ex.estimate, "bar": ex.error,
+                          "extrapolated": math.isfinite(ex.estimate), "monotone": ex.monotone})
+    return {"rows": table}
+
+
+def series_report(result: dict, runs: dict[float, dict]) -> str:
+    meshes = sorted(runs)
+    head = " | ".join(f"{m:g} el / 0.07 mm" for m in meshes)
+    lines = ["Cattaneo-Mindlin mesh series (the half probe above at each mesh; error against "
+             "Cattaneo-Mindlin with each mesh's own contact radius):", "",
+             " | ".join(f"{m:g}: {runs[m]['dofs']} DOFs, a = {runs[m]['a']:.4g} mm, {runs[m]['wall']:.0f} s"
+                        for m in meshes), "",
+             f"| Q / (mu P) | figure | {head} | order | Richardson error |",
+             "|---|---|" + "---|" * len(meshes) + "---|---|"]
+    for r in result["rows"]:
+        errs = " | ".join(f"{100 * e:+.2f}%" for _, e in r["errors"])
+        est = (f"{100 * r['estimate']:+.2f}% +- {100 * r['bar']:.2f}%" if r["extrapolated"]
+               else "order below 1" if r["monotone"] else "not monotone")
+        order = f"{r['order']:.2f}" if math.isfinite(r["order"]) else "-"
+        lines.append(f"| {r['x']:.2f} | {r['figure']} | {errs} | {order} | {est} |")
     return "\n".join(lines)
 
 
@@ -159,12 +212,30 @@ def main(argv=None) -> dict:
     ap.add_argument("--fast", action="store_true")
     ap.add_argument("--history", help="compare an existing run instead of running one")
     ap.add_argument("--mesh", type=float, default=1.0, help="elements per 0.07 mm in the contact zone")
+    ap.add_argument("--mesh-series", default="",
+                    help="comma-separated meshes (elements per 0.07 mm), e.g. 0.5,0.707,1")
     args = ap.parse_args(argv)
+    meshes = [float(m) for m in args.mesh_series.split(",") if m.strip()]
+    if meshes and (len(meshes) < 2 or min(meshes) <= 0):
+        raise SystemExit(f"--mesh-series: at least two meshes > 0 (got {args.mesh_series!r})")
     OUT.mkdir(exist_ok=True)
     block = sliding_block()
     parts = [block_report(block)]
     result = {"block": block}
-    if not args.fast or args.history:
+    if meshes:
+        runs = {}
+        for m in meshes:
+            keys = config_keys(1e-3, m, 0.07)
+            path = OUT / f"cattaneo_mindlin-{m:g}.h5"
+            if not path.exists():
+                simulate(load_config(None, keys + [f"output.file={path}"]))
+            runs[m] = compare(open_history(path))
+            parts.append(report(runs[m], keys))
+        result["series"] = series(runs)
+        parts.append(series_report(result["series"], runs))
+        path = OUT / f"cattaneo_mindlin-{max(meshes):g}.h5"
+        result["mindlin"] = runs[max(meshes)]
+    elif not args.fast or args.history:
         keys = config_keys(1e-3, args.mesh, 0.07)
         path = args.history or OUT / "cattaneo_mindlin.h5"
         if not args.history:
