@@ -200,8 +200,8 @@ def test_contact_compression_steps_grow():
     Newton iterations for its new active set whatever its size, so its steps grow on
     iterations <= protocol.CONTACT_ITERATIONS: from 0.0025 mm x 1.5 per step to 0.01 mm, the
     indentation takes at most 25 steps (4 to grow, 18 at the largest, and the last one cut to
-    the indentation) and 15 Newton iterations per step; before, no compression step was easy,
-    and all 80 were 0.0025 mm."""
+    the indentation) and 15 Newton iterations per step (measured 22 steps, 267 iterations;
+    before, under the counts of easy steps, 43 steps of at most 0.0084 mm, 474 iterations)."""
     from ngrve.solve.protocol import CONTACT_ITERATIONS
 
     records = []

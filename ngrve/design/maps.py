@@ -38,7 +38,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from geometry.lattice import TABLE2_GAPS, TABLE2_HEIGHTS, hexagonal_cell_area, lattice_pitch
+from geometry.lattice import (TABLE2_GAPS, TABLE2_HEIGHTS, hexagonal_cell_area, lattice_pitch,
+                             table2_configuration)
 from ngrve import sizing, tissues
 from ngrve.config import Config, ConfigError
 from ngrve.design.groups import PRESSURE_RATIO
@@ -54,8 +55,8 @@ STEP_OVER_R = NOMINAL.loading.max_step / _R0
 
 # the paper's Table 2 (r = 0.07 mm, gaps 0.128 / 0.256 / 0.512 mm, h / 2r = 0.25 / 0.5 / 1),
 # numbered as in the paper: configuration 3 (s - 1) + k for gap s-th and height k-th
-TABLE2 = tuple({"label": str(3 * i + k + 1), "r": _R0, "h_over_r": h / _R0, "s_over_r": s / _R0}
-               for i, s in enumerate(TABLE2_GAPS) for k, h in enumerate(TABLE2_HEIGHTS))
+TABLE2 = tuple({"label": str(table2_configuration(s, h)), "r": _R0, "h_over_r": h / _R0,
+                "s_over_r": s / _R0} for s in TABLE2_GAPS for h in TABLE2_HEIGHTS)
 
 
 @dataclass(frozen=True)

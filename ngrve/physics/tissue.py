@@ -45,11 +45,10 @@ class TissueProbe:
         u, _ = field.fields()
         F = field.deformation_gradient(u)
         self.C = (F.trans * F).Compile()
-        self.J = ng.Det(F).Compile()
-        X = (ng.x, ng.y, ng.z)[:mesh.dim]
-        self.X = ng.CF(X)
-        B = F * F.trans
         J = ng.Det(F)
+        self.J = J.Compile()
+        self.X = ng.CF((ng.x, ng.y, ng.z)[:mesh.dim])
+        B = F * F.trans
         s = mu * (B - ng.Trace(B) / 3 * ng.Id(3)) / J
         self.mises = ng.sqrt(1.5 * ng.InnerProduct(s, s)).Compile()
 

@@ -359,12 +359,12 @@ class Protocol:
         grown steps moved the pull-offs by up to 0.2% (the axisymmetric rim-band family at
         7 um, the 3.5 um default row: 8e-4)."""
         reuse = self.settings.tangent_reuse
-        if self.solver.method == "krylov" or reuse <= 0:
+        if self.st.phase == "compress" and self.loading.indentation > 0:
+            easy = result.iterations <= CONTACT_ITERATIONS
+        elif self.solver.method == "krylov" or reuse <= 0:
             easy = result.iterations <= EASY_ITERATIONS
         else:
             easy = result.factorizations - result.predicted <= EASY_TANGENTS
-        if self.st.phase == "compress" and self.loading.indentation > 0:
-            easy = result.iterations <= CONTACT_ITERATIONS
         grow = GROWTH if easy else 1.0
         return min(grow, STEP_TARGET / change) if change > 0 else grow
 

@@ -207,6 +207,17 @@ def series_report(result: dict, runs: dict[float, dict]) -> str:
     return "\n".join(lines)
 
 
+def mindlin(mesh: float, path, run: bool, parts: list[str]) -> dict:
+    """The Cattaneo-Mindlin case at ``mesh`` (run into ``path`` if ``run``, else read from it)
+    compared (:func:`compare`), its report appended to ``parts``."""
+    keys = config_keys(1e-3, mesh, 0.07)
+    if run:
+        simulate(load_config(None, keys + [f"output.file={path}"]))
+    result = compare(open_history(path))
+    parts.append(report(result, keys))
+    return result
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true")
@@ -225,23 +236,15 @@ def main(argv=None) -> dict:
     if meshes:
         runs = {}
         for m in meshes:
-            keys = config_keys(1e-3, m, 0.07)
             path = OUT / f"cattaneo_mindlin-{m:g}.h5"
-            if not path.exists():
-                simulate(load_config(None, keys + [f"output.file={path}"]))
-            runs[m] = compare(open_history(path))
-            parts.append(report(runs[m], keys))
+            runs[m] = mindlin(m, path, run=not path.exists(), parts=parts)
         result["series"] = series(runs)
         parts.append(series_report(result["series"], runs))
-        path = OUT / f"cattaneo_mindlin-{max(meshes):g}.h5"
+        path = OUT / f"cattaneo_mindlin-{max(meshes):g}.h5"  # the finest, drawn below
         result["mindlin"] = runs[max(meshes)]
     elif not args.fast or args.history:
-        keys = config_keys(1e-3, args.mesh, 0.07)
         path = args.history or OUT / "cattaneo_mindlin.h5"
-        if not args.history:
-            simulate(load_config(None, keys + [f"output.file={path}"]))
-        result["mindlin"] = compare(open_history(path))
-        parts.append(report(result["mindlin"], keys))
+        result["mindlin"] = mindlin(args.mesh, path, run=not args.history, parts=parts)
     from ngrve.viz import plot_traction
 
     histories = [open_history(OUT / "friction_block.h5")]
