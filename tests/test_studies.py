@@ -537,18 +537,27 @@ def test_direct_probe_against_upscaled(tmp_path, monkeypatch):
 
 
 def test_scaling_fast():
-    """The cost-per-tangent benchmark measures its row in a process of its own: the DOFs of the
-    case, positive times, a back-substitution cheaper than the factorisation it uses, and a
+    """The cost-per-tangent benchmark measures each route in a process of its own: the DOFs of
+    the case, positive times, a back-substitution cheaper than the factorisation it uses, a
     Krylov solve of the moved tangent, preconditioned with the first one's factorisation, that
-    converges within its 60 iterations."""
+    converges within its 60 iterations; and the iterative route (block-preconditioned MINRES,
+    no factorisation): it converges at first contact to its relative residual 1e-6, and at U_1
+    it agrees with the direct solve of the same system to 1e-4 (measured 2.7e-6 at 237
+    iterations), using less memory than the factorising process (222 against 401 MiB)."""
     report = _load("scaling").main(["--fast", "--threads", "1"])
-    (row,) = report["rows"]
-    assert "failed" not in row, row.get("failed")
-    assert row["dofs"] > 1000 and row["nze"] > row["dofs"]
-    assert min(row["assemble"], row["factor"], row["update"], row["residual"]) > 0
-    assert row["back_substitution"] < row["factor"]
-    assert row["krylov"] is not None and 0 < row["krylov_iterations"] <= 60
+    direct, iterative = report["rows"]
+    for row in (direct, iterative):
+        assert "failed" not in row, row.get("failed")
+        assert row["dofs"] > 1000 and row["nze"] > row["dofs"]
+    assert min(direct["assemble"], direct["factor"], direct["update"], direct["residual"]) > 0
+    assert direct["back_substitution"] < direct["factor"]
+    assert direct["krylov"] is not None and 0 < direct["krylov_iterations"] <= 60
+    assert iterative["dofs"] == direct["dofs"] and iterative["minres"] is not None
+    assert iterative["relative_residual"] < 1e-5
+    assert direct["u1_minres"] is not None and direct["u1_minres_error"] < 1e-4
+    assert iterative["peak_mib"] < direct["peak_mib"]
     assert (STUDIES / "out" / "scaling.png").stat().st_size > 10_000
+    assert "fastest route" in (STUDIES / "out" / "scaling.md").read_text()
 
 
 def test_defaults_fast():
