@@ -78,7 +78,7 @@ STEP = 5e-4  # mm, the grip move to U_0 and on to U_1 (a run's first step, FIRST
 def block_preconditioner(p):
     """The block-diagonal preconditioner of the iterative route (module docstring) for the
     problem ``p`` at its current state: (operator, set-up seconds, the forms it refers to, to
-    be kept alive with it)."""
+    be kept alive with it). 3D cells only: the forms carry no axisymmetric volume weight."""
     import ngsolve as ng
     from ngsolve import ds, dx, grad
 
@@ -123,6 +123,7 @@ def minres(mat, P, rhs, sol) -> tuple[int, float, bool]:
 
 
 def _peak_mib() -> float:
+    """This process's peak resident memory so far (MiB)."""
     for line in open("/proc/self/status"):
         if line.startswith("VmHWM:"):
             return int(line.split()[1]) / 1024
