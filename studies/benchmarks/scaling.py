@@ -323,7 +323,7 @@ def main(argv=None) -> dict:
         rows = []
     for label, route in plan:
         rows.append(_run_one(label, route, args))
-        report = _write(rows, args.threads)  # after every row: a stopped run keeps its rows
+        _write(rows, args.threads)  # after every row: a stopped run keeps its rows
     rows.sort(key=lambda r: (list(cases).index(r["case"]) if r["case"] in cases else len(cases),
                              (SOLVERS + (ITERATIVE,)).index(r["inverse"])))
     report = _write(rows, args.threads)

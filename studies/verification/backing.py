@@ -38,13 +38,15 @@ import math
 import pathlib
 import time
 
+from geometry.lattice import TABLE2_GAPS, TABLE2_HEIGHTS
 from ngrve.config import load_config
 from ngrve.estimate import richardson
 from ngrve.simulate import simulate
 from ngrve.sizing import BACKING_INNER, cohesive_length
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "out"
-CONFIGURATION_7 = ["geometry.spacing=0.512", "geometry.pillar_height=0.035"]
+# Table 2 configuration 7 (geometry.lattice.table2_configuration): the widest gap, the lowest pillar
+CONFIGURATION_7 = [f"geometry.spacing={TABLE2_GAPS[2]}", f"geometry.pillar_height={TABLE2_HEIGHTS[0]}"]
 TIGHT = 0.001  # loading.preload_tolerance of the converged runs
 
 
