@@ -249,6 +249,15 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         The normal grip during the travel: ``"displacement"`` (held where the preload left it) |
         ``"force"`` (the normal force held at the force of the preload's last step, the normal
         grip displacement an unknown of each step: mixed control).
+    ``shear_unload = 0.0``
+        Dimensionless, in [0, 1]: before the shear phase, unload the grip (displacement steps
+        away from the surface, phase ``unload``) until the compressive force has fallen to
+        (1 - shear_unload) F_c, F_c the force at the end of the compression, within
+        ``preload_tolerance`` x F_c; the shear phase then holds that force (``normal_control =
+        "force"``, exactly) or the grip where the unloading stopped. 0 = shear at the preload.
+        With adhesion this puts the contact on its receding (equilibrium) branch, where the
+        bond's edge is at the fracture criterion, as Savkoor and Briggs's analysis assumes;
+        compressed and sheared at once, its edge sits below it (bonded on the way in).
 
 ``[solver]``
     ``method = "arclength"``
@@ -795,8 +804,16 @@ class LoadingConfig(_Section):
     shear_direction: float = field(default=0.0, metadata=_at_least(0, "deg", below=360))
     after_shear: AfterShear = "stop"
     normal_control: NormalControl = "displacement"
+    shear_unload: float = field(default=0.0, metadata=_at_least(0))
 
     def _check(self) -> None:
+        if self.shear_unload > 1:
+            raise ConfigError(self._key("shear_unload"),
+                              f"must be in [0, 1] (the share of the compressive force taken off "
+                              f"before the shear phase), got {self.shear_unload!r}")
+        if self.shear_unload > 0 and self.shear_travel == 0:
+            raise ConfigError(self._key("shear_unload"),
+                              "> 0 unloads before a shear phase: needs loading.shear_travel > 0")
         if self.preload == 0 and self.indentation == 0:
             raise ConfigError(
                 self._key("preload"),

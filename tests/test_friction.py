@@ -9,6 +9,7 @@ sideways by t with the normal grip held, it sticks while the tangential force
 is below mu F_n, and then slides at F_t = mu F_n. Units: mm, N, MPa.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -232,6 +233,9 @@ def test_reverse_and_pull_after_shear(block):
     (["cohesive.friction=-0.1"], "cohesive.friction"),
     (["loading.shear_direction=360"], "loading.shear_direction"),
     (["loading.after_shear=slide"], "loading.after_shear"),
+    (["geometry.cell=periodic", "loading.shear_travel=0.01", "loading.shear_unload=1.2"],
+     "loading.shear_unload"),
+    (["loading.shear_unload=0.5"], "loading.shear_unload"),  # no shear phase to unload before
     (["geometry.model=probe", "geometry.surface=pillars", "geometry.probe_symmetry=sector",
       "geometry.pillar_height=0"], "geometry.pillar_height"),
 ])
@@ -337,3 +341,63 @@ def test_normal_force_held_during_the_shear(block):
     assert abs(free[-1].displacement - free[0].displacement) > 1e-6  # the grip moved (mm)
     assert all(r.displacement == fixed[0].displacement for r in fixed)
     assert abs(fixed[-1].force - target) > 10 * CONSTRAINT_TOL * abs(target)  # and drifted there
+
+
+def test_unload_before_the_shear_reaches_and_holds_its_force():
+    """loading.shear_unload = x: after the preload the grip retracts (phase "unload") until the
+    compressive force has fallen to (1 - x) F_c within preload_tolerance x F_c, never past it
+    by more (a step that overshoots is repeated shorter); the shear phase then holds exactly
+    (1 - x) F_c under force control (to CONSTRAINT_TOL), and the travel starts from where the
+    unloading ended. The grip moved away from the surface while unloading (d increased)."""
+    from ngrve.solve.newton import CONSTRAINT_TOL
+
+    x = 0.6
+    cfg = load_config(None, BLOCK + ["loading.shear_travel=0.01", f"loading.shear_unload={x}",
+                                     "loading.normal_control=force"])
+    run = simulate(cfg, "").result
+    assert run.reason == "sheared", run.reason
+    phases = [r.phase for r in run.history]
+    first, last = phases.index("unload"), len(phases) - 1 - phases[::-1].index("unload")
+    assert set(phases[first:last + 1]) == {"unload"} and phases[last + 1] == "shear"
+    f_c = run.history[first - 1].force
+    target, tol = (1 - x) * f_c, cfg.loading.preload_tolerance * abs(f_c)
+    unload = run.history[first:last + 1]
+    assert all(r.force <= target + tol for r in unload)
+    assert abs(unload[-1].force - target) <= tol
+    assert all(b.displacement > a.displacement for a, b in zip(run.history[first - 1:last], unload))
+    shear = [r for r in run.history if r.phase == "shear"]
+    assert all(r.force == pytest.approx(target, rel=CONSTRAINT_TOL) for r in shear)
+    assert shear[-1].travel == pytest.approx(0.01)
+
+
+
+def test_a_failed_force_controlled_step_is_cut_and_tried_again(monkeypatch):
+    """Under force control a shear step whose bordered Newton solve fails goes back to where it
+    started and is cut (x CUT), as under the held grip (before, the failed solve looked for the
+    start of the step on the force constraint, which had none, and the run died). The first two
+    bordered solves are made to fail after their first iteration: the run still ends sheared,
+    two tries more than without, the first travel step a quarter of the uncut one, and the
+    force held."""
+    from ngrve.solve import newton
+    from ngrve.solve.newton import CONSTRAINT_TOL
+
+    keys = BLOCK + ["loading.shear_travel=0.01", "loading.normal_control=force"]
+    free = simulate(load_config(None, keys), "").result
+    real, failed = newton.iterate, []
+
+    def failing(system, options, *args, **kwargs):
+        if isinstance(system, newton.Bordered) and len(failed) < 2:
+            first = real(system, dataclasses.replace(options, max_iterations=1), *args, **kwargs)
+            failed.append(first)
+            return dataclasses.replace(first, converged=False, reason="made to fail")
+        return real(system, options, *args, **kwargs)
+
+    monkeypatch.setattr(newton, "iterate", failing)
+    cut = simulate(load_config(None, keys), "").result
+    assert cut.reason == "sheared", cut.reason
+    assert len(failed) == 2 and cut.rejected_steps == free.rejected_steps + 2
+    first = [next(r for r in run.history if r.phase == "shear") for run in (free, cut)]
+    assert first[1].travel == pytest.approx(0.25 * first[0].travel, rel=1e-12)
+    shear = [r for r in cut.history if r.phase == "shear"]
+    target = cut.history[shear[0].step - 1].force
+    assert all(r.force == pytest.approx(target, rel=CONSTRAINT_TOL) for r in shear)

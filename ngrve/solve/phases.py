@@ -2,8 +2,11 @@
 :class:`ngrve.solve.protocol.Protocol` (``pr`` below: its problem, solver, state and the step
 bookkeeping every phase shares: accept, reject, count, growth, jumps).
 
-- :func:`displacement`: one step of compress, retract or jump under grip control, from the
-  tangent predictor (a jump: from its next predictor, by relaxation);
+- :func:`displacement`: one step of compress, unload, retract or jump under grip control, from
+  the tangent predictor (a jump: from its next predictor, by relaxation); ``unload`` (before a
+  shear phase, ``loading.shear_unload``) retracts until the force has fallen to the one the
+  shear phase holds, a step past it by more than the tolerance repeated shorter (the secant),
+  as compression treats the preload;
 - :func:`follow`: one path-following step of arc size tau, the grip displacement an unknown.
 
 Step control: a step is cut (x CUT) when Newton fails; its size is ruled by the change of
@@ -95,6 +98,12 @@ def displacement(pr) -> None:
         frac = (-cfg.preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
         st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
         return
+    if (st.phase == "unload" and f_try > st.normal_force + _unload_tolerance(pr)
+            and abs(st.step) > pr.min_step):
+        pr.reject(saved, "unload overshot")
+        frac = (st.normal_force - st.force) / (f_try - st.force) if f_try != st.force else 0.5
+        st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
+        return
     if p.timed:
         st.viscous_energy += p.end_time_step() * pr.per_unit
     previous_force = st.force
@@ -124,6 +133,12 @@ def _land_free(pr, d: float, relaxed):
                                factorizations=relaxed.factorizations + exact.factorizations)
 
 
+def _unload_tolerance(pr) -> float:
+    """N per unit: how near the unloading lands to the force the shear phase holds,
+    ``preload_tolerance`` x the compressive force at the end of the compression."""
+    return pr.loading.preload_tolerance * abs(pr.st.f_min)
+
+
 def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
     """The phase after an accepted displacement step: follow once the retract branch
     softens, retract once compression reached the preload (or the indentation), done once
@@ -141,11 +156,18 @@ def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
             st.d_min, st.f_min = st.d, st.force
         reached = (st.d <= -cfg.indentation + 1e-12 if cfg.indentation > 0
                    else st.force <= -cfg.preload * (1 - cfg.preload_tolerance))
-        if reached and cfg.shear_travel > 0:
+        if reached and cfg.shear_unload > 0:
+            # the force the shear phase holds, reached by unloading first (loading.shear_unload)
+            st.phase, st.step = "unload", pr.max_step * FIRST_STEP
+            st.normal_force = (1 - cfg.shear_unload) * st.force
+        elif reached and cfg.shear_travel > 0:
             st.phase, st.step = "shear", pr.max_step * FIRST_STEP
         elif reached:
             st.phase = "retract"
             st.step = abs(st.step)
+    elif st.phase == "unload":
+        if st.force >= st.normal_force - _unload_tolerance(pr):
+            st.phase, st.step = "shear", pr.max_step * FIRST_STEP
     else:
         # (a jump lands past the peak even where a snap-back took d behind it)
         pr.end_if_separated(figures, past_peak=st.d > st.peak_d or rec.jump)

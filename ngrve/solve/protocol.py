@@ -31,6 +31,8 @@ Phases (:attr:`ProtocolState.stage`), each one kind of step:
   lands on the stress-free substrate exactly.
   Displacement control jumps too, where its steps collapse below ``min_step`` on the retract
   branch;
+- ``unload`` (``loading.shear_unload`` > 0): after the preload, grip-displacement steps away
+  from the surface until the force has fallen to the one the shear phase holds;
 - ``shear`` and ``reverse`` (``loading.shear_travel`` > 0): after the preload, the grip moves
   sideways by the travel and, where asked, back, the normal grip held (:mod:`ngrve.solve.shear`);
   then the run stops ("sheared") or retracts as above (``loading.after_shear``);
@@ -121,7 +123,7 @@ class ProtocolState:
     Fields added after schema 0.2 was first written have defaults that reproduce the older
     behaviour on resume."""
 
-    phase: str = "compress"        # the grip's motion: "compress" | "retract" | "shear" | "reverse"
+    phase: str = "compress"        # the grip's motion: "compress" | "unload" | "retract" | "shear" | "reverse"
     d: float = 0.0                 # mm, grip displacement of the last accepted step
     force: float = 0.0             # N per unit
     step: float = 0.0              # mm, next step (signed)
@@ -148,7 +150,7 @@ class ProtocolState:
     separation: float = math.nan   # mm, grip displacement at separation
     travel: float = 0.0            # mm, sideways grip displacement of the last accepted step
     tangential_force: float = 0.0  # N per unit, of the last accepted step
-    normal_force: float = math.nan  # N per unit, held in the shear phase (normal_control = "force")
+    normal_force: float = math.nan  # N per unit, held in the shear phase (normal_control = "force"; the unload's target)
     # wall time (s) by phase and kind of work, and tries and accepted steps by phase
     profile: dict = field(default_factory=dict)
 
@@ -270,7 +272,8 @@ class Protocol:
     def run(self) -> RunResult:
         st = self.st
         self._t0 = time.perf_counter()
-        steps = {"compress": phases.displacement, "retract": phases.displacement,
+        steps = {"compress": phases.displacement, "unload": phases.displacement,
+                 "retract": phases.displacement,
                  "jump": phases.displacement, "follow": phases.follow,
                  "shear": shear.step, "reverse": shear.step}
         while st.stage != "done":
@@ -339,7 +342,8 @@ class Protocol:
             log.info("steps collapsed at d = %.6g mm; trying a jump", st.d)
             self.start_jump()
         else:
-            st.reason = f"steps collapsed at d = {st.d:.6g} mm during compression ({result.reason})"
+            during = "compression" if st.phase == "compress" else st.phase
+            st.reason = f"steps collapsed at d = {st.d:.6g} mm during {during} ({result.reason})"
 
     def growth(self, result, change: float) -> float:
         """Factor for the next step after an accepted one: x GROWTH after an easy step (<=
@@ -372,7 +376,7 @@ class Protocol:
         if self.st.phase == "compress" and self.loading.indentation > 0:
             easy = result.iterations <= CONTACT_ITERATIONS
         elif self.solver.method == "krylov" or reuse <= 0:
-            unloading = self.st.phase == "retract" and self.st.force < 0
+            unloading = self.st.phase in ("unload", "retract") and self.st.force < 0
             easy = result.iterations <= (CONTACT_ITERATIONS if unloading else EASY_ITERATIONS)
         else:
             easy = result.factorizations - result.predicted <= EASY_TANGENTS

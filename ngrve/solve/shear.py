@@ -7,7 +7,9 @@ theta (``loading.shear_direction``) by the travel t (mm), in steps of the travel
 preload's last force F_0 (``"force"``, mixed control): d is then an unknown of each step,
 closed by the constraint c(U) = F(U) - F_0 = 0 (:class:`NormalForce`) in the bordered Newton
 system of path-following (:class:`ngrve.solve.newton.Bordered`), solved to
-|c| <= CONSTRAINT_TOL |F_0|; then, as ``loading.after_shear`` says, back to t = 0 (phase ``reverse``, the
+|c| <= CONSTRAINT_TOL |F_0| (|F_c|, the compression's largest force, where F_0 = 0). With
+``loading.shear_unload`` > 0 the grip first unloads (phase ``unload``,
+:mod:`ngrve.solve.phases`) to F_0 = (1 - shear_unload) F_c, which the travel then holds; then, as ``loading.after_shear`` says, back to t = 0 (phase ``reverse``, the
 hysteresis), and the run stops ("sheared") or retracts and pulls off as without shear.
 
 Each step: the grip moved to t + dt with the tangent predictor (:meth:`Solver.set_travel`),
@@ -58,7 +60,10 @@ def step(pr) -> None:
         if math.isnan(st.normal_force):  # the force of the preload's last step, held
             st.normal_force = st.force
         force = NormalForce(p, st.normal_force * p.fraction)
-        result = pr.checked(pr.solver.solve_along(force, abs(force.target)))
+        # the constraint's scale: the held force, or the compression's where that is 0 (an
+        # adhesive contact unloaded to zero normal force, loading.shear_unload = 1)
+        scale = abs(force.target) or abs(st.f_min) * p.fraction
+        result = pr.checked(pr.solver.solve_along(force, scale))
     else:
         result = pr.checked(pr.solver.solve())
     pr.count(result)
@@ -127,9 +132,11 @@ class NormalForce:
         self._shifted = vec.CreateVector()
         self._minus = vec.CreateVector()
         self.d_n = problem.grip_displacement
+        self.U_n = vec.CreateVector()  # where a failed solve goes back to (solve_bordered)
 
     def begin(self) -> None:
         self.d_n = self.problem.grip_displacement
+        self.U_n.data = self.problem.field.gfu.vec
 
     def predict(self, tau: float) -> float:
         """No predictor of its own: the step starts where the travel's predictor left it."""
