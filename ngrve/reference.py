@@ -26,6 +26,23 @@
       delta = 3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]
   (Johnson, Contact Mechanics, 1985, eqs. 7.39 and 7.42), so at small Q the contact's tangential
   stiffness is Mindlin's 8 G a / (2 - nu)
+- Savkoor and Briggs (Proc. R. Soc. Lond. A 356, 1977, 103), the adhesive (JKR) sphere loaded
+  sideways while its contact is bonded: the tangential load T adds the mode-II energy release
+  rate of the bonded circle, G_II = T^2 (2 - nu) / (32 pi G a^3) (the stored energy of Mindlin's
+  bonded compliance (2 - nu) / (8 G a)), to JKR's mode-I G_I = (P1 - P)^2 / (8 pi E* a^3), and
+  the edge is at the fracture criterion G_I + G_II = w with a toughness that does not depend on
+  the mode mix. With P1 = K a^3 / R (K = 4 E* / 3, the Hertz load of the radius a), under the
+  normal load P (compressive positive):
+      (P1 - P)^2 = 6 pi w R P1 - c T^2,   c = E* (2 - nu) / (4 G)   (1.5 for nu = 1/2)
+  so the contact shrinks as T grows, P1 = P + 3 pi w R + sqrt(6 pi w R P + (3 pi w R)^2 - c T^2),
+  down to the critical T_c = sqrt((6 pi w R P + (3 pi w R)^2) / c), where P1 = P + 3 pi w R
+  (a_c = a0 / 2^(1/3) at P = 0); past it, under a held travel, T falls along the same relation
+  (T as a function of a, :func:`savkoor_briggs_shear`). For nu = 1/2 the normal and tangential
+  problems uncouple and Mindlin's bonded solution is exact. With a toughness that depends on the
+  mode mix, as later treatments argue from experiments (Johnson, Proc. R. Soc. A 453, 1997, 163;
+  Waters and Guduru, Proc. R. Soc. A 466, 2010, 1303), the criterion becomes
+  G_I + G_II = w_c(B); :func:`savkoor_briggs_mixed_shear` takes Benzeggagh and Kenane's rule of
+  :mod:`ngrve.physics.cohesive`, w_c = w + (w_II - w) B^eta, in the share B = G_II / (G_I + G_II)
 - the sliding block: an incompressible layer of thickness H and area A, sides periodic, pressed
   onto a rigid flat with friction mu and moved sideways by t at its far face: it sticks with
       F_t = k t,   k = A / (H / G + 1 / eps_t)
@@ -48,7 +65,9 @@ from .lengths import cohesive_zone_length
 __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
            "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
            "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio",
-           "mindlin_stick_radius", "mindlin_displacement", "sliding_block_stiffness"]
+           "mindlin_stick_radius", "mindlin_displacement", "sliding_block_stiffness",
+           "savkoor_briggs_radius", "savkoor_briggs_critical_shear", "savkoor_briggs_shear",
+           "savkoor_briggs_mixed_shear", "savkoor_briggs_mixed_branch"]
 
 # F / F_Kendall of the rigid flat punch with the bilinear law at a / l (SPEC "Analytic anchors")
 BILINEAR_FLAT_PUNCH = {0.25: 0.301, 0.5: 0.410, 1.0: 0.540, 2.0: 0.675, 4.0: 0.793, 8.0: 0.880,
@@ -153,3 +172,103 @@ def mindlin_displacement(G: float, nu: float, a: float, Q: float, mu: float, P: 
 def sliding_block_stiffness(area: float, thickness: float, G: float, stick_stiffness: float) -> float:
     """Tangential stiffness k = A / (H / G + 1 / eps_t) (N/mm) of the sticking sliding block."""
     return area / (thickness / G + 1 / stick_stiffness)
+
+
+def _sb_factor(E_star: float, G: float, nu: float) -> float:
+    """c = E* (2 - nu) / (4 G) of Savkoor and Briggs's relation (module docstring)."""
+    return E_star * (2 - nu) / (4 * G)
+
+
+def savkoor_briggs_radius(P: float, T: float, w: float, R: float, E_star: float, G: float,
+                          nu: float = 0.5) -> float:
+    """Bonded contact radius a (mm) of the adhesive sphere under the normal load P and the
+    tangential load T (N) below the critical one: a^3 = R P1 / K with
+    P1 = P + 3 pi w R + sqrt(6 pi w R P + (3 pi w R)^2 - c T^2) (module docstring); T = 0 is
+    JKR's radius at the load P."""
+    j = 3 * math.pi * w * R
+    disc = 2 * j * P + j * j - _sb_factor(E_star, G, nu) * T * T
+    if disc < 0:
+        raise ValueError(f"T = {T!r} N is past Savkoor and Briggs's critical tangential load "
+                         f"{savkoor_briggs_critical_shear(P, w, R, E_star, G, nu):.6g} N")
+    return (R * (P + j + math.sqrt(disc)) / (4 * E_star / 3)) ** (1 / 3)
+
+
+def savkoor_briggs_critical_shear(P: float, w: float, R: float, E_star: float, G: float,
+                                  nu: float = 0.5) -> float:
+    """Savkoor and Briggs's critical tangential load (N): T_c = sqrt((6 pi w R P + (3 pi w R)^2)
+    / c), the largest T a bonded contact under the normal load P carries."""
+    j = 3 * math.pi * w * R
+    return math.sqrt((2 * j * P + j * j) / _sb_factor(E_star, G, nu))
+
+
+def savkoor_briggs_shear(a: float, P: float, w: float, R: float, E_star: float, G: float,
+                         nu: float = 0.5) -> float:
+    """The tangential load T (N) at which the bonded contact of radius a (mm) under the normal
+    load P (N) is at the fracture criterion: T^2 = (6 pi w R P1 - (P1 - P)^2) / c, P1 = K a^3 / R;
+    NaN where no T >= 0 puts it there (a larger than JKR's radius at P, or below a Hertz-like
+    state that the load P alone keeps open)."""
+    P1 = 4 * E_star / 3 * a**3 / R
+    released = 6 * math.pi * w * R * P1
+    t2 = released - (P1 - P) ** 2
+    if t2 < -1e-12 * released:  # beyond round-off
+        return math.nan
+    return math.sqrt(max(t2, 0.0) / _sb_factor(E_star, G, nu))
+
+
+def savkoor_briggs_mixed_shear(a: float, P: float, w: float, work_shear: float, eta: float,
+                               R: float, E_star: float, G: float, nu: float = 0.5) -> float:
+    """The tangential load T (N) at which the bonded contact of radius a (mm) under the normal
+    load P (N) is at the mode-dependent criterion G_I + G_II = w + (w_II - w) B^eta,
+    B = G_II / (G_I + G_II) (module docstring; w_II = ``work_shear`` >= w, N/mm): G_II is the
+    root of that equation at the contact's G_I, and T = sqrt(8 pi E* a^3 G_II / c). NaN where
+    G_I alone exceeds w. w_II = w is :func:`savkoor_briggs_shear`."""
+    from scipy.optimize import brentq
+
+    if work_shear < w:
+        raise ValueError(f"work_shear = {work_shear!r} N/mm: must be >= w = {w!r}")
+    P1 = 4 * E_star / 3 * a**3 / R
+    g_1 = (P1 - P) ** 2 / (8 * math.pi * E_star * a**3)
+    if g_1 > w * (1 + 1e-12):
+        return math.nan
+
+    def excess(x: float) -> float:
+        total = g_1 + x
+        share = x / total if total > 0 else 1.0
+        return total - w - (work_shear - w) * share**eta
+
+    g_2 = 0.0 if excess(0.0) >= 0 else brentq(excess, 0.0, 2 * work_shear, xtol=1e-16 * work_shear,
+                                              rtol=1e-13)
+    return math.sqrt(8 * math.pi * E_star * a**3 * g_2 / _sb_factor(E_star, G, nu))
+
+
+def savkoor_briggs_mixed_branch(P: float, w: float, work_shear: float, eta: float, R: float,
+                                E_star: float, G: float, nu: float = 0.5):
+    """The stable branch of :func:`savkoor_briggs_mixed_shear` under a held normal load P: its
+    critical tangential load T_c (the largest T over a), the radius a_c there, and the radius
+    a(T) (mm) for 0 <= T <= T_c on the branch from JKR's radius at P (T = 0) down to a_c, as
+    ``(T_c, a_c, radius)``. With w_II = w these are :func:`savkoor_briggs_critical_shear` and
+    :func:`savkoor_briggs_radius`."""
+    from scipy.optimize import brentq, minimize_scalar
+
+    a_jkr = savkoor_briggs_radius(P, 0.0, w, R, E_star, G, nu)
+
+    def shear(a: float) -> float:
+        t = savkoor_briggs_mixed_shear(a, P, w, work_shear, eta, R, E_star, G, nu)
+        return t if math.isfinite(t) else 0.0
+
+    grid = [a_jkr * (0.2 + 0.8 * k / 400) for k in range(401)]
+    k = max(range(len(grid)), key=lambda i: shear(grid[i]))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    best = minimize_scalar(lambda a: -shear(a), bounds=(lo, hi), method="bounded",
+                           options={"xatol": 1e-12 * a_jkr})
+    a_c, t_c = float(best.x), shear(float(best.x))
+
+    def radius(T: float) -> float:
+        if not 0 <= T <= t_c:
+            raise ValueError(f"T = {T!r} N is outside [0, T_c = {t_c:.6g} N]")
+        if T == 0:
+            return a_jkr
+        return brentq(lambda a: shear(a) - T, a_c, a_jkr, xtol=1e-14 * a_jkr)
+
+    return t_c, a_c, radius
+

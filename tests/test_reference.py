@@ -47,3 +47,74 @@ def test_cattaneo_mindlin_limits():
     with pytest.raises(ValueError, match="partial slip"):
         mindlin_displacement(G, nu, a, 1.01 * mu * P, mu, P)
     assert math.isclose(mindlin_stick_radius(a, 0.0, mu, P), a)
+
+
+def test_savkoor_briggs_is_the_fracture_criterion_with_mindlins_bonded_energy():
+    """At the returned radius a the mode-I energy release rate of JKR, (P1 - P)^2 / (8 pi E* a^3)
+    (P1 = 4 E* a^3 / (3 R)), plus the mode-II one of the bonded circle, taken here by a central
+    difference of the complementary energy T^2 C(a) / 2 of Mindlin's compliance
+    C = (2 - nu) / (8 G a) over the contact area, equals w (to the difference's 1e-8); T = 0 is
+    JKR's radius (a0 at P = 0); at T_c the radius is a0 / 2^(1/3) (P = 0) and a larger T is
+    refused; savkoor_briggs_shear inverts the radius on the stable branch (to 1e-6 T_c)."""
+    import math
+
+    import pytest
+
+    from ngrve.reference import (jkr_zero_load_radius, savkoor_briggs_critical_shear,
+                                 savkoor_briggs_radius, savkoor_briggs_shear)
+
+    w, R, E, G, nu = 1e-5, 5.0, 0.02, 0.005, 0.5
+    assert savkoor_briggs_radius(0.0, 0.0, w, R, E, G) == pytest.approx(jkr_zero_load_radius(w, R, E))
+    for P in (0.0, 2e-4, 1e-3):
+        t_c = savkoor_briggs_critical_shear(P, w, R, E, G)
+        for T in (0.0, 0.3 * t_c, 0.8 * t_c):
+            a = savkoor_briggs_radius(P, T, w, R, E, G, nu)
+            p1 = 4 * E * a**3 / (3 * R)
+            g_1 = (p1 - P) ** 2 / (8 * math.pi * E * a**3)
+            h = 1e-6 * a
+            energy = [T * T / 2 * (2 - nu) / (8 * G * r) for r in (a - h, a + h)]
+            g_2 = (energy[0] - energy[1]) / (2 * h) / (2 * math.pi * a)
+            assert g_1 + g_2 == pytest.approx(w, rel=1e-8), (P, T)
+            # (at T = 0 the square root lifts round-off to about sqrt(1e-16) of T_c)
+            assert savkoor_briggs_shear(a, P, w, R, E, G, nu) == pytest.approx(T, abs=1e-6 * t_c)
+    t_c = savkoor_briggs_critical_shear(0.0, w, R, E, G)
+    a0 = savkoor_briggs_radius(0.0, 0.0, w, R, E, G)
+    assert savkoor_briggs_radius(0.0, t_c * (1 - 1e-12), w, R, E, G) == pytest.approx(a0 * 2 ** (-1 / 3), rel=1e-5)
+    with pytest.raises(ValueError, match="critical"):
+        savkoor_briggs_radius(0.0, 1.01 * t_c, w, R, E, G)
+    assert math.isnan(savkoor_briggs_shear(1.01 * a0, 0.0, w, R, E, G))
+
+
+def test_savkoor_briggs_with_a_mode_dependent_toughness():
+    """w_II = w: the mixed-mode branch is Savkoor and Briggs's closed form (T_c, a_c = a0 /
+    2^(1/3) at P = 0, a(T)) to 1e-9. w_II = 3 w, eta = 2: at the returned T the release rates
+    G_I (JKR's) and G_II = c T^2 / (8 pi E* a^3) meet w + (w_II - w) (G_II / G)^eta to 1e-10,
+    and the tougher mode II carries a larger T_c (here 1.84 T_c of the plain criterion), the
+    contact shrinking less at a given T."""
+    import math
+
+    import pytest
+
+    from ngrve.reference import (savkoor_briggs_critical_shear, savkoor_briggs_mixed_branch,
+                                 savkoor_briggs_mixed_shear, savkoor_briggs_radius)
+
+    w, R, E, G, nu = 1e-5, 5.0, 0.02, 0.005, 0.5
+    for P in (0.0, 5e-4):
+        t_c, a_c, radius = savkoor_briggs_mixed_branch(P, w, w, 2.0, R, E, G)
+        assert t_c == pytest.approx(savkoor_briggs_critical_shear(P, w, R, E, G), rel=1e-9)
+        for x in (0.0, 0.5, 0.9):
+            assert radius(x * t_c) == pytest.approx(savkoor_briggs_radius(P, x * t_c, w, R, E, G), rel=1e-9)
+    assert savkoor_briggs_mixed_branch(0.0, w, w, 2.0, R, E, G)[1] == pytest.approx(
+        savkoor_briggs_radius(0.0, 0.0, w, R, E, G) * 2 ** (-1 / 3), rel=1e-6)
+    c = E * (2 - nu) / (4 * G)
+    for a in (0.45, 0.5, 0.55):
+        T = savkoor_briggs_mixed_shear(a, 0.0, w, 3 * w, 2.0, R, E, G)
+        g_1 = (4 * E * a**3 / (3 * R)) ** 2 / (8 * math.pi * E * a**3)
+        g_2 = c * T * T / (8 * math.pi * E * a**3)
+        assert g_1 + g_2 == pytest.approx(w + 2 * w * (g_2 / (g_1 + g_2)) ** 2, rel=1e-10)
+    tough, _, tough_radius = savkoor_briggs_mixed_branch(0.0, w, 3 * w, 2.0, R, E, G)
+    plain = savkoor_briggs_critical_shear(0.0, w, R, E, G)
+    assert tough / plain == pytest.approx(1.84, abs=0.01)
+    assert tough_radius(0.9 * plain) > savkoor_briggs_radius(0.0, 0.9 * plain, w, R, E, G)
+    with pytest.raises(ValueError, match="work_shear"):
+        savkoor_briggs_mixed_shear(0.5, 0.0, w, 0.5 * w, 2.0, R, E, G)
