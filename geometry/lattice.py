@@ -226,12 +226,28 @@ def sector_distance(point: tuple[float, float], angle: float) -> float:
     return best
 
 
+def model_angle(symmetry: str, placement: str) -> float:
+    """Angle (rad) of the part of the plane a probe on pillars models, {0 <= theta <= angle}:
+    the symmetry sector of its placement (:func:`placement_sector`) for ``"sector"``, pi for
+    ``"half"`` (y >= 0: the frame of :func:`probe_lattice` has a mirror line on the x axis for
+    both placements, so the half is exact under loads in the x-z plane, a sideways travel
+    along x among them)."""
+    if symmetry == "half":
+        placement_sector(placement)
+        return math.pi
+    if symmetry == "sector":
+        return placement_sector(placement)
+    raise ValueError(f"symmetry: a probe on pillars is a 'sector' or a 'half', got {symmetry!r}")
+
+
 def sector_centres(pitch: float, placement: str, radius: float,
-                   reach: float) -> tuple[tuple[float, float], ...]:
+                   reach: float, angle: float | None = None) -> tuple[tuple[float, float], ...]:
     """The centres of :func:`probe_lattice` within ``radius`` + ``reach`` of the apex and within
-    ``reach`` of the symmetry sector: the pillars that a point of the sector within ``radius``
+    ``reach`` of the sector {0 <= theta <= angle} (default: the placement's symmetry sector;
+    pi: the half plane y >= 0): the pillars that a point of the sector within ``radius``
     of the apex can be nearest to when ``reach`` >= p / sqrt(3) (the circumradius of a pillar's
     Voronoi hexagon), or whose discs of radius ``reach`` meet that part of the sector."""
-    angle = placement_sector(placement)
+    if angle is None:
+        angle = placement_sector(placement)
     return tuple(q for q in probe_lattice(pitch, placement, radius + reach)
                  if sector_distance(q, angle) <= reach)

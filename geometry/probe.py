@@ -11,7 +11,9 @@ element size h) and ``interface_outer``. Both are adhesive surfaces (names: :mod
 - ``quarter``: the quarter cap x, y >= 0 with mirror faces ``symmetry_0`` (x = 0, normal -x) and
   ``symmetry_1`` (y = 0, normal -y).
 - ``half``: the half cap y >= 0 with the mirror face ``symmetry_0`` (y = 0, normal -y): the
-  probe's symmetry under a load in the x-z plane (a sideways travel along x).
+  probe's symmetry under a load in the x-z plane (a sideways travel along x). With ``rings``
+  (a probe on pillars, whose lattice frame has a mirror line on the x axis) it is cut at the
+  pillars as the sector is.
 - ``sector``: the sector 0 <= theta <= alpha of the cap (alpha = ``sector_angle``, 30 or 60
   degrees: the symmetry sector of a pillar lattice under the apex,
   :func:`geometry.lattice.placement_sector`), mirror faces ``symmetry_0`` (y = 0, normal -y) and
@@ -97,8 +99,8 @@ class ProbeGeometry:
 def probe(symmetry: str, radius: float, height: float, contact_radius: float,
           contact_size: float, max_size: float = 0.0, grading: float = 0.3,
           sector_angle: float = math.pi / 6, rings: PillarRings | None = None) -> ProbeGeometry:
-    """Build the probe cap; ``max_size`` 0 picks height / 4; ``sector_angle`` (rad) and
-    ``rings`` for ``symmetry = "sector"`` only."""
+    """Build the probe cap; ``max_size`` 0 picks height / 4; ``sector_angle`` (rad) for
+    ``symmetry = "sector"`` only, ``rings`` for "sector" and "half"."""
     for name, value in (("radius", radius), ("height", height), ("contact_radius", contact_radius),
                         ("contact_size", contact_size)):
         if not value > 0:
@@ -110,8 +112,8 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
         raise ValueError(f"contact_radius: must be below the grip radius {grip:.6g} mm, "
                          f"got {contact_radius}")
     max_size = max_size or max(contact_size, height / 4)
-    if rings is not None and symmetry != "sector":
-        raise ValueError(f"rings: need symmetry 'sector', got {symmetry!r}")
+    if rings is not None and symmetry not in ("sector", "half"):
+        raise ValueError(f"rings: need symmetry 'sector' or 'half', got {symmetry!r}")
     if symmetry == "sector":
         if not 0 < sector_angle <= math.pi / 3 + _TOL:
             raise ValueError(f"sector_angle: must be in (0, pi/3] rad, got {sector_angle}")
@@ -126,13 +128,13 @@ def probe(symmetry: str, radius: float, height: float, contact_radius: float,
         shape = _quarter(radius, height, contact_radius, contact_size)
         normals = {symmetry_name(0): (-1.0, 0.0, 0.0), symmetry_name(1): (0.0, -1.0, 0.0)}
     elif symmetry == "half":
-        shape = _half(radius, height, contact_radius, contact_size)
+        shape = _half(radius, height, contact_radius, contact_size, rings)
         normals = {symmetry_name(0): (0.0, -1.0, 0.0)}
     else:
         raise ValueError(f"symmetry: unknown {symmetry!r} (allowed: {', '.join(PROBE_SYMMETRIES)})")
     dim = 2 if symmetry == "axisym" else 3
     return ProbeGeometry(symmetry, dim, shape, radius, height, contact_radius, contact_size,
-                         max_size, grading, normals)
+                         max_size, grading, normals, rings=rings)
 
 
 def _on_sphere(x: float, y: float, z: float, R: float) -> bool:
@@ -170,10 +172,13 @@ def _quarter(R: float, H: float, rho: float, h: float):
                            lambda face, inside: h if inside else None)
 
 
-def _half(R: float, H: float, rho: float, h: float):
+def _half(R: float, H: float, rho: float, h: float, rings: PillarRings | None = None):
     from netgen import occ
 
     cap = occ.Sphere(occ.Pnt(0, 0, R), R) * occ.Box(occ.Pnt(-R, 0, 0), occ.Pnt(R, R, H))
+    if rings is not None:  # a probe on pillars: cut as the sector is
+        return _name_cap_faces(_plugged(cap, R, H, rho, rings), R, H, rho, ((0.0, 1.0),),
+                               _ring_size(h, rings))
     cyl = occ.Cylinder(occ.Pnt(0, 0, 0), occ.Z, r=rho, h=H)
     shape = occ.Glue([cap * cyl, cap - cyl])
     return _name_cap_faces(shape, R, H, rho, ((0.0, 1.0),),
@@ -224,6 +229,15 @@ def _sector(R: float, H: float, rho: float, h: float, alpha: float, rings: Pilla
     L = 2 * R
     wedge = occ.WorkPlane().MoveTo(0, 0).LineTo(L, 0).LineTo(L, L * math.tan(alpha)).Close().Face()
     cap = occ.Sphere(occ.Pnt(0, 0, R), R) * wedge.Extrude(H)
+    return _name_cap_faces(_plugged(cap, R, H, rho, rings), R, H, rho,
+                           ((0.0, 1.0), (-math.sin(alpha), math.cos(alpha))), _ring_size(h, rings))
+
+
+def _plugged(cap, R: float, H: float, rho: float, rings: PillarRings | None):
+    """The cap glued with plugs: the contact zone's (radius rho about the z axis) and, with
+    ``rings``, one per cut about each pillar centre."""
+    from netgen import occ
+
     def cylinder(cx, cy, radius):
         # a plug reaching ``radius`` into the cap above the sphere (a cut through the whole cap
         # would split the volume into slivers); the seam turned off the mirror planes (at
@@ -237,12 +251,16 @@ def _sector(R: float, H: float, rho: float, h: float, alpha: float, rings: Pilla
     pieces = [cap, cylinder(0.0, 0.0, rho)]
     for cx, cy in rings.centres if rings else ():
         pieces += [cylinder(cx, cy, cut) for cut in rings.cuts]
-    shape = occ.Glue(pieces)
+    return occ.Glue(pieces)
 
+
+def _ring_size(h: float, rings: PillarRings | None):
+    """The element size of a cap face: its ring's about a pillar, else the contact zone's
+    (``rings.between`` on pillars, h without), else None (left to the grading)."""
     def size(face, inside):
         ring = _ring_of(face, rings) if rings else None
         if ring is not None:
             return rings.sizes[ring]
         return (rings.between if rings else h) if inside else None
 
-    return _name_cap_faces(shape, R, H, rho, ((0.0, 1.0), (-math.sin(alpha), math.cos(alpha))), size)
+    return size

@@ -41,8 +41,9 @@ are not numbers; a float is accepted where an integer is expected only if it is 
         Probe: ``"axisym"`` (2D axisymmetric, exact for a sphere on a flat) | ``"quarter"`` (3D
         quarter model) | ``"half"`` (3D half, y >= 0: the symmetry of a sideways travel along x,
         ``loading.shear_direction`` 0 or 180) | ``"sector"`` (3D sector of the symmetry of ``probe_placement``: 30
-        degrees, 1/12 of the probe, over a pillar; 60 degrees, 1/6, over a centroid; the only
-        one allowed, and needed, with surface = "pillars").
+        degrees, 1/12 of the probe, over a pillar; 60 degrees, 1/6, over a centroid). With
+        surface = "pillars" the sector, or the half (the lattice frame of either placement has a
+        mirror line on the x axis): the half for a sideways travel on pillars.
     ``surface = "flat"``
         Probe: the rigid surface, ``"flat"`` | ``"pillars"`` (the hexagonal array of pillars of
         ``pillar_radius``, ``pillar_height``, ``spacing``, ``spacing_is`` and ``rim_fillet``, tops
@@ -612,11 +613,13 @@ class GeometryConfig(_Section):
                 f"must not exceed probe_radius = {self.probe_radius:g} mm "
                 f"(0 < probe_height <= probe_radius), got {self.probe_height!r}",
             )
-        if self.model == "probe" and self.surface == "pillars" and self.probe_symmetry != "sector":
+        if (self.model == "probe" and self.surface == "pillars"
+                and self.probe_symmetry not in ("sector", "half")):
             raise ConfigError(
                 self._key("probe_symmetry"),
-                f"must be \"sector\" with surface = \"pillars\" (the pillar lattice is not "
-                f"axisymmetric; the sector is its symmetry under the apex), got {self.probe_symmetry!r}",
+                f"must be \"sector\" or \"half\" with surface = \"pillars\" (the pillar lattice "
+                f"is not axisymmetric; the sector is its symmetry under the apex, the half its "
+                f"symmetry under a sideways load along x), got {self.probe_symmetry!r}",
             )
 
 

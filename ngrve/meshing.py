@@ -19,7 +19,8 @@ import ngsolve as ng
 
 from geometry.cells import CellGeometry, lattice_cell, rim_rings
 from geometry.images import hexagon_vertices, image_translations, wedge_images
-from geometry.lattice import PillarSector, PlaneCell, placement_sector, sector_centres
+from geometry.lattice import (PillarSector, PlaneCell, model_angle, placement_sector,
+                              sector_centres)
 from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PROBE_INTERFACE, SIDE
 from geometry.probe import PillarRings, ProbeGeometry, probe
 from geometry.stats import MeshStatistics, mesh_statistics, pillared_statistics
@@ -48,7 +49,8 @@ def probe_rings(config: Config, h: float, rho: float) -> PillarRings:
     (:func:`geometry.cells.rim_rings`); the contact zone between them of size max(h, pitch / 4)."""
     g = config.geometry
     cuts, sizes = rim_rings("wedge", g.pillar_radius, g.pitch, h, sizing.rim_band(config))
-    centres = tuple(c for c in sector_centres(g.pitch, g.probe_placement, rho, cuts[-1])
+    angle = model_angle(g.probe_symmetry, g.probe_placement)
+    centres = tuple(c for c in sector_centres(g.pitch, g.probe_placement, rho, cuts[-1], angle)
                     if math.hypot(*c) - cuts[-1] < rho)
     return PillarRings(centres, tuple(cuts), tuple(sizes), max(h, g.pitch / 4))
 
@@ -62,6 +64,9 @@ def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
                             max_size=m.max_size, grading=m.grading, band=sizing.rim_band(config),
                             backing_size=sizing.backing_size(config), backing_inner=m.backing_inner)
     rho = sizing.contact_zone_radius(config)
+    if g.probe_symmetry == "half" and g.surface == "pillars":
+        return probe("half", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
+                     grading=m.grading, rings=probe_rings(config, h, rho))
     if g.probe_symmetry == "sector":
         rings = probe_rings(config, h, rho) if g.surface == "pillars" else None
         return probe("sector", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,

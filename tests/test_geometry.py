@@ -271,6 +271,47 @@ def test_probe_on_pillars_rings():
     assert stats.refined_surface_elements > 0
 
 
+@pytest.mark.parametrize("placement", PROBE_PLACEMENTS)
+def test_half_probe_on_pillars(placement):
+    """The half probe on pillars (y >= 0): its centres are those of the whole lattice that reach
+    the half plane, mirror images of each other in the x axis (a mirror line of the lattice frame
+    for both placements), and the ones of the sector among them; the half cap, cut at each pillar
+    as the sector is, has one mirror face of normal -y, the volume and contact area of half the
+    cap, and the pillar tops meshed at their size."""
+    from geometry.lattice import model_angle
+
+    # rho = 0.5 would put the six neighbours' outer cuts (0.396 + 0.105 mm) 1 um past the zone's
+    # edge: slivers Netgen does not mesh
+    R, H, rho, pitch, h = 5.28, 2.0, 0.55, 0.396, R_PILLAR / 4
+    reach = R_PILLAR + 2 * h
+    assert model_angle("half", placement) == math.pi
+    assert model_angle("sector", placement) == placement_sector(placement)
+    half = [c for c in sector_centres(pitch, placement, rho, reach, math.pi)
+            if math.hypot(*c) - reach < rho]
+    every = [c for c in probe_lattice(pitch, placement, rho + reach)
+             if c[1] >= -reach and math.hypot(*c) - reach < rho]
+    assert sorted(half) == sorted(every)
+    for x, y in half:
+        if y > reach:
+            continue  # its image is below the half plane's reach
+        assert min(math.hypot(x - u, -y - v) for u, v in half) < 1e-9
+    sector = [c for c in sector_centres(pitch, placement, rho, reach) if math.hypot(*c) - reach < rho]
+    assert set(sector) <= set(half) and len(half) > len(sector)
+    rings = PillarRings(tuple(half), (R_PILLAR, reach), (h, h), pitch / 4)
+    geo = probe("half", R, H, rho, h, rings=rings)
+    assert geo.fraction == 0.5 and geo.rings is rings
+    mesh = ng.Mesh(geo.generate_mesh())
+    mesh.Curve(2)
+    assert {"symmetry_0", "interface_contact", "interface_outer", "grip"} <= set(mesh.GetBoundaries())
+    assert "symmetry_1" not in mesh.GetBoundaries()
+    _assert_mirror_normals(mesh, geo.symmetry_normals)
+    assert _volume(mesh) / geo.fraction == pytest.approx(math.pi * H**2 * (3 * R - H) / 3, rel=1e-4)
+    contact = _boundary_measure(mesh, "interface_contact") / geo.fraction
+    assert contact == pytest.approx(2 * math.pi * R * (R - math.sqrt(R**2 - rho**2)), rel=1e-4)
+    stats = pillared_statistics(mesh, tuple(half), R_PILLAR, "interface_contact")
+    assert 0.8 <= stats.rim_edge_length / h <= 1.2, stats.rim_edge_length
+
+
 def test_probe_rejects_contact_zone_beyond_grip():
     with pytest.raises(ValueError, match="contact_radius"):
         probe("axisym", 5.0, 0.1, 2.0, 0.01)

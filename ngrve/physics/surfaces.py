@@ -31,7 +31,8 @@ a point of the cell (one for the wedge, three for the triangle, seven for the pe
 the axisymmetric cell has its pillar on the axis, rho = r_current. The flat surface of the probe
 model is g = z. The pillared surface of the probe model (``surface = "pillars"``) searches the
 pillars that a point of its sector within GAP_REACH pitches of the refined contact zone can be
-nearest to (:func:`geometry.lattice.sector_centres`); farther out the sphere stands well clear
+nearest to (:func:`geometry.lattice.sector_centres`; in its half, ``probe_symmetry = "half"``,
+within the travel more, as the travel carries points over the lattice); farther out the sphere stands well clear
 of the pillar tops and the gap, to a pillar farther than the nearest, is only too large. Square roots are guarded (sqrt(max(., eta^2)), both IfPos branches are evaluated).
 """
 
@@ -41,7 +42,7 @@ from dataclasses import dataclass
 
 import ngsolve as ng
 
-from geometry.lattice import SQRT3, lattice_vectors, sector_centres
+from geometry.lattice import SQRT3, lattice_vectors, model_angle, sector_centres
 
 from .cohesive import maximum, minimum
 
@@ -149,7 +150,10 @@ def probe_centres(config) -> tuple[tuple[float, float], ...]:
 
     g = config.geometry
     radius = contact_zone_radius(config) + GAP_REACH * g.pitch
-    return sector_centres(g.pitch, g.probe_placement, radius, g.pitch / SQRT3 * (1 + 1e-9))
+    # a sideways travel moves the substrate's points over the lattice by up to the travel
+    reach = g.pitch / SQRT3 * (1 + 1e-9) + config.loading.shear_travel
+    return sector_centres(g.pitch, g.probe_placement, radius, reach,
+                          model_angle(g.probe_symmetry, g.probe_placement))
 
 
 def rigid_surface(config) -> PillarArray | FlatSurface:
