@@ -401,3 +401,32 @@ def test_a_failed_force_controlled_step_is_cut_and_tried_again(monkeypatch):
     shear = [r for r in cut.history if r.phase == "shear"]
     target = cut.history[shear[0].step - 1].force
     assert all(r.force == pytest.approx(target, rel=CONSTRAINT_TOL) for r in shear)
+
+
+PILLARED_PROBE = ["geometry.model=probe", "geometry.surface=pillars", "geometry.probe_radius=2",
+                  "geometry.probe_height=1", "geometry.spacing=0.512", "loading.preload=5e-5",
+                  "mesh.contact_radius=0.2", "mesh.fidelity=custom", "mesh.elements_per_radius=4",
+                  "solver.threads=1", "output.snapshot_every=0"]
+
+
+def test_pillared_half_probe_is_the_sector_twice_over_and_shears():
+    """The probe on pillars as a half (y >= 0) against its 30-degree sector (one pillar pressed,
+    R = 2 mm, 4 el/r, czm3): the same pull-off per probe within 2% (different meshes of one rim
+    size; measured 0.17076 against 0.17057 mN, +0.11%, at 11035 and 3030 DOFs), and sheared along x with mu = 0.3 (a travel the sector cannot
+    take), its tangential force splits into friction, interlocking and cohesive parts that sum
+    to it (to 1e-6 of mu F_n, as on the sliding block), the normal grip held."""
+    runs = {sym: simulate(load_config(None, PILLARED_PROBE + [f"geometry.probe_symmetry={sym}"]),
+                          "").result for sym in ("sector", "half")}
+    for sym, run in runs.items():
+        assert run.reason == "separated", (sym, run.reason)
+    assert runs["half"].pull_off_force == pytest.approx(runs["sector"].pull_off_force, rel=0.02)
+    sim = simulate(load_config(None, PILLARED_PROBE + [
+        "geometry.probe_symmetry=half", "cohesive.friction=0.3", "loading.shear_travel=0.01"]), "")
+    assert sim.result.reason == "sheared", sim.result.reason
+    shear = [r for r in sim.result.history if r.phase == "shear"]
+    assert shear[-1].travel == pytest.approx(0.01) and shear[-1].tangential_force > 0
+    scale = 0.3 * -shear[-1].force  # mu F_n: the parts sum to F_t to the equilibrium's 1e-6 of it
+    for r in shear:
+        parts = r.traction_friction + r.traction_contact + r.traction_cohesive
+        assert parts == pytest.approx(r.tangential_force, abs=1e-6 * scale)
+        assert r.displacement == shear[0].displacement
