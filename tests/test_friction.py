@@ -412,9 +412,10 @@ PILLARED_PROBE = ["geometry.model=probe", "geometry.surface=pillars", "geometry.
 def test_pillared_half_probe_is_the_sector_twice_over_and_shears():
     """The probe on pillars as a half (y >= 0) against its 30-degree sector (one pillar pressed,
     R = 2 mm, 4 el/r, czm3): the same pull-off per probe within 2% (different meshes of one rim
-    size; measured 0.17076 against 0.17057 mN, +0.11%, at 11035 and 3030 DOFs), and sheared along x with mu = 0.3 (a travel the sector cannot
-    take), its tangential force splits into friction, interlocking and cohesive parts that sum
-    to it (to 1e-6 of mu F_n, as on the sliding block), the normal grip held."""
+    size; measured 0.17076 against 0.17057 mN, +0.11%, at 11035 and 3030 DOFs). Sheared along x
+    with mu = 0.3 (a travel the sector cannot take), its tangential force splits into friction,
+    interlocking and cohesive parts that sum to it (to 1e-6 of mu F_n, as on the sliding block),
+    the normal grip held."""
     runs = {sym: simulate(load_config(None, PILLARED_PROBE + [f"geometry.probe_symmetry={sym}"]),
                           "").result for sym in ("sector", "half")}
     for sym, run in runs.items():
