@@ -687,3 +687,25 @@ def test_backing_fast(caplog):
     for r in (tight, f2, f4):
         assert r["preload"] == pytest.approx(1.2e-4, rel=1e-3)
         assert r["backing_area"] > 0.05  # mm^2 of the cell: the bond the refinement resolves
+
+
+def test_savkoor_briggs_fast():
+    """studies/verification/savkoor_briggs.py --fast (the half probe, 0.6 el / l, pressed to an
+    indentation, T to about 0.7 T_c; about 80 s): the grip unloads to zero normal force and the
+    travel holds it (to 1e-6 of the preload); the bonded radius there is JKR's zero-load radius
+    within 5% (the edge's cohesive zone, 0.3 l wide, is 5% of a0: the radius is defined to that
+    width; measured -2.2% at this mesh, +1.1 / +2.2 / +4.3% at 1 / 1.41 / 2 el / l); the bond
+    shrinks as T grows, a(T) / a(0) within 1% of Savkoor and Briggs's at T = 0.25 and 0.5 T_c
+    (measured +0.06% / +0.19%; +0.1 / +0.4 / +0.2% and +0.0 / +0.8 / +0.5% on the study's
+    meshes)."""
+    result = _load("savkoor_briggs").main(["--fast"])
+    (r,) = result["runs"].values()
+    assert r["reason"] == "sheared", r["reason"]
+    assert abs(r["P"]) < 1e-6 * 4.712e-4
+    assert r["bond0"] == pytest.approx(r["a0"], rel=0.05)
+    rows = {row["x"]: row for row in r["rows"]}
+    for x in (0.25, 0.5):
+        assert rows[x]["shrinkage"] < 1
+        assert abs(rows[x]["shrinkage_error"]) < 0.01, rows[x]
+    assert r["peak"] < r["T_c"]
+    assert (STUDIES / "out" / "savkoor_briggs_fast.md").stat().st_size > 500
