@@ -68,6 +68,10 @@ STUDIES = [
      "The paper measures normal pull-off only and leaves lateral friction 'a topic of future "
      "investigation'; its Sec. 4 guesses that traction comes from the substrate deforming "
      "between the pillars."),
+    ("savkoor_briggs", ["--mesh-series", "1,1.414,2", "--bk-mesh", "1"],
+     "The adhesive sphere under a tangential load: Savkoor and Briggs (not in the paper)",
+     "The paper measures normal pull-off only; sideways, an adhesive contact shrinks before it "
+     "slides (Savkoor and Briggs 1977), which is where adhesion and traction meet."),
     ("traction", [], "Traction of the Table 2 treads (paper Sec. 4, not in its study)",
      "The paper leaves lateral friction 'a topic of future investigation' and guesses (Sec. 4, "
      "Fig. 10) that traction comes from the substrate deforming between the pillars, so that an "
