@@ -409,18 +409,22 @@ PILLARED_PROBE = ["geometry.model=probe", "geometry.surface=pillars", "geometry.
                   "solver.threads=1", "output.snapshot_every=0"]
 
 
-def test_pillared_half_probe_is_the_sector_twice_over_and_shears():
+@pytest.mark.slow
+def test_pillared_half_probe_is_the_sector_twice_over():
     """The probe on pillars as a half (y >= 0) against its 30-degree sector (one pillar pressed,
     R = 2 mm, 4 el/r, czm3): the same pull-off per probe within 2% (different meshes of one rim
-    size; measured 0.17076 against 0.17057 mN, +0.11%, at 11035 and 3030 DOFs). Sheared along x
-    with mu = 0.3 (a travel the sector cannot take), its tangential force splits into friction,
-    interlocking and cohesive parts that sum to it (to 1e-6 of mu F_n, as on the sliding block),
-    the normal grip held."""
+    size; measured 0.17076 against 0.17057 mN, +0.11%, at 11035 and 3030 DOFs; about 70 s)."""
     runs = {sym: simulate(load_config(None, PILLARED_PROBE + [f"geometry.probe_symmetry={sym}"]),
                           "").result for sym in ("sector", "half")}
     for sym, run in runs.items():
         assert run.reason == "separated", (sym, run.reason)
     assert runs["half"].pull_off_force == pytest.approx(runs["sector"].pull_off_force, rel=0.02)
+
+
+def test_pillared_half_probe_shears():
+    """The probe on pillars as a half, sheared 0.01 mm along x with mu = 0.3 (a travel the sector
+    cannot take): its tangential force splits into friction, interlocking and cohesive parts
+    that sum to it (to 1e-6 of mu F_n, as on the sliding block), the normal grip held."""
     sim = simulate(load_config(None, PILLARED_PROBE + [
         "geometry.probe_symmetry=half", "cohesive.friction=0.3", "loading.shear_travel=0.01"]), "")
     assert sim.result.reason == "sheared", sim.result.reason
