@@ -64,16 +64,10 @@ def build_geometry(config: Config) -> CellGeometry | ProbeGeometry:
                             max_size=m.max_size, grading=m.grading, band=sizing.rim_band(config),
                             backing_size=sizing.backing_size(config), backing_inner=m.backing_inner)
     rho = sizing.contact_zone_radius(config)
-    if g.probe_symmetry == "half" and g.surface == "pillars":
-        return probe("half", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
-                     grading=m.grading, rings=probe_rings(config, h, rho))
-    if g.probe_symmetry == "sector":
-        rings = probe_rings(config, h, rho) if g.surface == "pillars" else None
-        return probe("sector", g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
-                     grading=m.grading, sector_angle=placement_sector(g.probe_placement),
-                     rings=rings)
-    return probe(g.probe_symmetry, g.probe_radius, g.probe_height, rho, h,
-                 max_size=m.max_size, grading=m.grading)
+    # on pillars the sector or the half (Config refuses the others), cut at each pillar
+    rings = probe_rings(config, h, rho) if g.surface == "pillars" else None
+    return probe(g.probe_symmetry, g.probe_radius, g.probe_height, rho, h, max_size=m.max_size,
+                 grading=m.grading, sector_angle=placement_sector(g.probe_placement), rings=rings)
 
 
 def _wedge_images(config: Config):
