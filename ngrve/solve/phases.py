@@ -92,16 +92,10 @@ def displacement(pr) -> None:
         pr.reject(saved, "opening change over the bound")
         st.step *= max(MIN_CUT, STEP_TARGET / change)
         return
-    if (st.phase == "compress" and cfg.indentation == 0 and f_try < -cfg.preload * (1 + cfg.preload_tolerance)
-            and abs(st.step) > pr.min_step):
-        pr.reject(saved, "preload overshot")
-        frac = (-cfg.preload - st.force) / (f_try - st.force) if f_try != st.force else 0.5
-        st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
-        return
-    if (st.phase == "unload" and f_try > st.normal_force + _unload_tolerance(pr)
-            and abs(st.step) > pr.min_step):
-        pr.reject(saved, "unload overshot")
-        frac = (st.normal_force - st.force) / (f_try - st.force) if f_try != st.force else 0.5
+    goal = _force_goal(pr)
+    if goal is not None and goal.overshot(f_try) and abs(st.step) > pr.min_step:
+        pr.reject(saved, f"{goal.name} overshot")
+        frac = (goal.target - st.force) / (f_try - st.force) if f_try != st.force else 0.5
         st.step *= min(max(frac, PRELOAD_CUT[0]), PRELOAD_CUT[1])
         return
     if p.timed:
@@ -133,10 +127,38 @@ def _land_free(pr, d: float, relaxed):
                                factorizations=relaxed.factorizations + exact.factorizations)
 
 
-def _unload_tolerance(pr) -> float:
-    """N per unit: how near the unloading lands to the force the shear phase holds,
-    ``preload_tolerance`` x the compressive force at the end of the compression."""
-    return pr.loading.preload_tolerance * abs(pr.st.f_min)
+@dataclasses.dataclass(frozen=True)
+class ForceGoal:
+    """The force (N per unit) at which a displacement phase ends: reached once the force has
+    passed ``reached_at`` in the direction it moves (``sense``: -1 falling, +1 rising); a step
+    that takes it past ``overshot_at`` is repeated shorter, aimed at ``target`` by the secant."""
+
+    name: str
+    target: float
+    reached_at: float
+    overshot_at: float
+    sense: int
+
+    def reached(self, force: float) -> bool:
+        return self.sense * (force - self.reached_at) >= 0
+
+    def overshot(self, force: float) -> bool:
+        return self.sense * (force - self.overshot_at) > 0
+
+
+def _force_goal(pr) -> ForceGoal | None:
+    """The force goal of the phase under way: compression to the preload (within
+    ``preload_tolerance`` of it), the unloading before a shear phase to the force that phase
+    holds (within ``preload_tolerance`` x the compressive force at the end of the compression);
+    None for compression to an indentation and the other phases."""
+    st, cfg = pr.st, pr.loading
+    if st.phase == "compress" and cfg.indentation == 0:
+        return ForceGoal("preload", -cfg.preload, -cfg.preload * (1 - cfg.preload_tolerance),
+                         -cfg.preload * (1 + cfg.preload_tolerance), -1)
+    if st.phase == "unload":
+        tol = cfg.preload_tolerance * abs(st.f_min)
+        return ForceGoal("unload", st.normal_force, st.normal_force - tol, st.normal_force + tol, 1)
+    return None
 
 
 def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
@@ -155,7 +177,7 @@ def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
         if st.force < st.f_min:
             st.d_min, st.f_min = st.d, st.force
         reached = (st.d <= -cfg.indentation + 1e-12 if cfg.indentation > 0
-                   else st.force <= -cfg.preload * (1 - cfg.preload_tolerance))
+                   else _force_goal(pr).reached(st.force))
         if reached and cfg.shear_unload > 0:
             # the force the shear phase holds, reached by unloading first (loading.shear_unload)
             st.phase, st.step = "unload", pr.max_step * FIRST_STEP
@@ -166,7 +188,7 @@ def _next_after_displacement(pr, rec, figures, previous_force: float) -> None:
             st.phase = "retract"
             st.step = abs(st.step)
     elif st.phase == "unload":
-        if st.force >= st.normal_force - _unload_tolerance(pr):
+        if _force_goal(pr).reached(st.force):
             st.phase, st.step = "shear", pr.max_step * FIRST_STEP
     else:
         # (a jump lands past the peak even where a snap-back took d behind it)
