@@ -128,6 +128,13 @@ class Extrapolation:
         """The estimate where there is one, else the finest level."""
         return self.estimate if math.isfinite(self.estimate) else self.finest
 
+    def error_text(self) -> str:
+        """For a family of relative errors: the estimate and its bar in percent ("+1.23% +-
+        0.45%"), or why there is none ("order below 1", "not monotone")."""
+        if math.isfinite(self.estimate):
+            return f"{100 * self.estimate:+.2f}% +- {100 * self.error:.2f}%"
+        return "order below 1" if self.monotone else "not monotone"
+
 
 def richardson(levels, min_order: float = 1.0) -> Extrapolation:
     """Extrapolate the three finest of ``levels`` ((n, F) pairs, any order) that grow by one

@@ -190,7 +190,7 @@ def savkoor_briggs_radius(P: float, T: float, w: float, R: float, E_star: float,
     if disc < 0:
         raise ValueError(f"T = {T!r} N is past Savkoor and Briggs's critical tangential load "
                          f"{savkoor_briggs_critical_shear(P, w, R, E_star, G, nu):.6g} N")
-    return (R * (P + j + math.sqrt(disc)) / (4 * E_star / 3)) ** (1 / 3)
+    return hertz_radius(R, hertz_indentation(E_star, R, P + j + math.sqrt(disc)))
 
 
 def savkoor_briggs_critical_shear(P: float, w: float, R: float, E_star: float, G: float,
@@ -207,7 +207,7 @@ def savkoor_briggs_shear(a: float, P: float, w: float, R: float, E_star: float, 
     load P (N) is at the fracture criterion: T^2 = (6 pi w R P1 - (P1 - P)^2) / c, P1 = K a^3 / R;
     NaN where no T >= 0 puts it there (a larger than JKR's radius at P, or below a Hertz-like
     state that the load P alone keeps open)."""
-    P1 = 4 * E_star / 3 * a**3 / R
+    P1 = hertz_force(E_star, R, a * a / R)  # the Hertz load of the radius a
     released = 6 * math.pi * w * R * P1
     t2 = released - (P1 - P) ** 2
     if t2 < -1e-12 * released:  # beyond round-off
@@ -226,7 +226,7 @@ def savkoor_briggs_mixed_shear(a: float, P: float, w: float, work_shear: float, 
 
     if work_shear < w:
         raise ValueError(f"work_shear = {work_shear!r} N/mm: must be >= w = {w!r}")
-    P1 = 4 * E_star / 3 * a**3 / R
+    P1 = hertz_force(E_star, R, a * a / R)  # the Hertz load of the radius a
     g_1 = (P1 - P) ** 2 / (8 * math.pi * E_star * a**3)
     if g_1 > w * (1 + 1e-12):
         return math.nan

@@ -185,7 +185,8 @@ def series(results: dict[float, dict]) -> dict:
             ex = richardson(errors)
             table.append({"x": x, "figure": label, "errors": errors, "order": ex.order,
                           "estimate": ex.estimate, "bar": ex.error,
-                          "extrapolated": math.isfinite(ex.estimate), "monotone": ex.monotone})
+                          "extrapolated": math.isfinite(ex.estimate), "monotone": ex.monotone,
+                          "extrapolation": ex})
     return {"rows": table}
 
 
@@ -200,10 +201,9 @@ def series_report(result: dict, runs: dict[float, dict]) -> str:
              "|---|---|" + "---|" * len(meshes) + "---|---|"]
     for r in result["rows"]:
         errs = " | ".join(f"{100 * e:+.2f}%" for _, e in r["errors"])
-        est = (f"{100 * r['estimate']:+.2f}% +- {100 * r['bar']:.2f}%" if r["extrapolated"]
-               else "order below 1" if r["monotone"] else "not monotone")
         order = f"{r['order']:.2f}" if math.isfinite(r["order"]) else "-"
-        lines.append(f"| {r['x']:.2f} | {r['figure']} | {errs} | {order} | {est} |")
+        lines.append(f"| {r['x']:.2f} | {r['figure']} | {errs} | {order} | "
+                     f"{r['extrapolation'].error_text()} |")
     return "\n".join(lines)
 
 

@@ -108,26 +108,31 @@ def radius(area):
     return np.sqrt(2 * np.asarray(area) / math.pi)
 
 
+def shear_work(config) -> float:
+    """The law's mode-II fracture energy (N/mm): ``work_shear`` under the "bk" mixed mode where
+    it is set, else the one fracture energy w."""
+    c = config.cohesive
+    return c.work_shear if c.mixed_mode == "bk" and c.work_shear > 0 else c.work
+
+
 def branch(config, P: float):
     """The fracture-mechanics prediction for a run's law under the held load P: (a0, T_c, a_c,
     radius(T)) by :func:`ngrve.reference.savkoor_briggs_mixed_branch`, Savkoor and Briggs's
     own criterion where the law has one fracture energy (``mixed_mode = "effective"``, or "bk"
     with w_II = w), else its mode-dependent version with the law's w_II and eta."""
     c, g = config.cohesive, config.geometry
-    w_ii = c.work_shear if c.mixed_mode == "bk" and c.work_shear > 0 else c.work
     t_c, a_c, radius = reference.savkoor_briggs_mixed_branch(
-        P, c.work, w_ii, c.bk_exponent, g.probe_radius, config.E_star, config.material.shear_modulus)
+        P, c.work, shear_work(config), c.bk_exponent, g.probe_radius, config.E_star, config.material.shear_modulus)
     return radius(0.0), t_c, a_c, radius
 
 
 def predicted_curve(config, P: float, a0: float) -> tuple[np.ndarray, np.ndarray]:
     """(a, T) along the prediction of :func:`branch`, both branches, a from 0.6 a0 to a0."""
     c, g = config.cohesive, config.geometry
-    w_ii = c.work_shear if c.mixed_mode == "bk" and c.work_shear > 0 else c.work
     a = np.linspace(0.6, 1.0, 161) * a0
-    T = [reference.savkoor_briggs_mixed_shear(x, P, c.work, w_ii, c.bk_exponent, g.probe_radius,
-                                              config.E_star, config.material.shear_modulus)
-         for x in a]
+    T = [reference.savkoor_briggs_mixed_shear(x, P, c.work, shear_work(config), c.bk_exponent,
+                                              g.probe_radius, config.E_star,
+                                              config.material.shear_modulus) for x in a]
     return a, np.array(T)
 
 
@@ -219,10 +224,8 @@ def series_report(table: list[dict], runs: dict[float, dict]) -> str:
     for row in table:
         ex = row["extrapolation"]
         errs = " | ".join(f"{100 * e:+.2f}%" for _, e in row["errors"])
-        est = (f"{100 * ex.estimate:+.2f}% +- {100 * ex.error:.2f}%" if math.isfinite(ex.estimate)
-               else "order below 1" if ex.monotone else "not monotone")
         order = f"{ex.order:.2f}" if math.isfinite(ex.order) else "-"
-        lines.append(f"| {row['x']} | {row['figure']} | {errs} | {order} | {est} |")
+        lines.append(f"| {row['x']} | {row['figure']} | {errs} | {order} | {ex.error_text()} |")
     return "\n".join(lines)
 
 
