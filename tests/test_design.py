@@ -193,6 +193,87 @@ def test_infill_rounds_converge_on_the_truth():
     assert solved.point["pull_off_stress"] == pytest.approx(0.1 * 4 * 0.01 / 3, rel=0.02)
 
 
+def _unseparated(r, h, s, E=0.01):
+    """A map point of a tissue whose runs reach the preload and never separate (the 1.4 kPa
+    neural tissue's case): preload strain 0.1 exp((ln r/0.05)^2 + (ln h/1.2)^2 + (ln s/3)^2),
+    least (0.1) at r 0.05, h/r 1.2, s/r 3; the runs with h/r > 1.8 stop in compression (no
+    preload stretch)."""
+    e = 0.1 * math.exp(math.log(r / 0.05)**2 + math.log(h / 1.2)**2 + math.log(s / 3)**2)
+    reached = h <= 1.8
+    return {"tissue": "x", "E": E, "r": r, "h_over_r": h, "s_over_r": s, "ok": False,
+            "pull_off_stress_over_E": math.nan, "pull_off_stress": math.nan,
+            "stretch_preload": 1 + e if reached else math.nan, "stretch_peak": math.nan,
+            "reason": "unstable detachment at d = 0.1 mm: ..." if reached
+            else "steps collapsed at d = -0.02 mm during compression (inverted_element)"}
+
+
+def test_min_strain_designs_where_no_run_separates():
+    """The least preload strain on a map where no run separated: the adhesion objectives have no
+    surrogate (a clear error), min-strain finds the known optimum, the runs that stopped in
+    compression are outside its feasible region, and a strain limit below the least strain is
+    refused naming the strain at the preload."""
+    from ngrve.design.solve import solve_verified
+
+    pts = [_unseparated(r, h, s) for r in np.geomspace(0.025, 0.1, 6) for h in np.geomspace(0.5, 2.0, 6)
+           for s in np.geomspace(1.0, 8.0, 6)]
+    with pytest.raises(ConfigError, match="needs at least 5 map points that separated, got 0"):
+        Surrogate(pts, smoothing=0.0)
+    sur = Surrogate(pts, smoothing=0.0, objective="min-strain")
+    bounds = Bounds((0.025, 0.1), (0.5, 2.0), (1.0, 8.0))
+    with pytest.raises(ConfigError, match="--objective"):
+        solve(sur, 0.01, bounds, "max-adhesion")  # fitted for the strain, not the adhesion
+    d = solve(sur, 0.01, bounds, "min-strain")
+    assert (d.r, d.h_over_r, d.s_over_r) == pytest.approx((0.05, 1.2, 3.0), rel=0.03)
+    assert d.strain == pytest.approx(0.1, rel=0.01) and math.isnan(d.pull_off_stress)
+    assert d.best_map_point["strain"] == pytest.approx(min(p["stretch_preload"] - 1 for p in pts if p["ok"] is False
+                                                           and math.isfinite(p["stretch_preload"])))
+    # only the points that stopped in compression: no design there
+    with pytest.raises(ConfigError, match="no design in the bounds reached the preload"):
+        solve(sur, 0.01, Bounds((0.025, 0.1), (1.95, 2.0), (1.0, 8.0)), "min-strain")
+    with pytest.raises(ConfigError) as err:
+        solve(sur, 0.01, bounds, "min-strain", max_strain=0.05)
+    assert err.value.key == "--max-strain" and "least strain at the preload there is 0.1" in err.value.message
+
+    calls = []
+
+    def evaluate(keys):
+        r = keys["geometry.pillar_radius"]
+        calls.append(_unseparated(r, keys["geometry.pillar_height"] / r, keys["geometry.spacing"] / r))
+        return calls[-1]
+
+    coarse = [_unseparated(r, h, s) for r in (0.025, 0.05, 0.1) for h in (0.5, 1.0, 2.0) for s in (1.0, 2.8, 8.0)]
+    solved = solve_verified(coarse, 0.01, bounds, "min-strain", tissue="neural", evaluate=evaluate)
+    assert solved.converged and 1 <= len(solved.rounds) == len(calls) <= 6
+    assert (solved.design.r, solved.design.h_over_r, solved.design.s_over_r) == pytest.approx((0.05, 1.2, 3.0), rel=0.1)
+    assert solved.point["stretch_preload"] - 1 == pytest.approx(0.1, rel=0.02)
+
+
+def test_design_solve_command_on_a_map_where_no_run_separated(tmp_path, capsys):
+    """``ngrve design solve --objective min-strain --no-verify`` on a map folder of the analytic
+    unseparated tissue: the printed design is the known optimum, with its strain at the preload
+    and no pull-off; the default objective on the same map is one line naming --map."""
+    import dataclasses
+    import json
+
+    from ngrve.cli import main
+    from ngrve.design.maps import MapSpec
+
+    pts = [_unseparated(r, h, s) for r in np.geomspace(0.025, 0.1, 6) for h in np.geomspace(0.5, 2.0, 6)
+           for s in np.geomspace(1.0, 8.0, 6)]
+    (tmp_path / "map.json").write_text(json.dumps({"points": pts}).replace("NaN", "null"))
+    (tmp_path / "spec.json").write_text(json.dumps(dataclasses.asdict(MapSpec())))
+    assert main(["design", "solve", "--map", str(tmp_path), "--E", "0.01", "--objective", "min-strain",
+                 "--no-verify"]) == 0
+    out = capsys.readouterr().out
+    assert "min-strain, strain at the preload <= inf" in out and "pull-off not known" in out
+    radius = float(out.split("pillar_radius")[1].split()[0])
+    assert "cohesive.work = 0.0003" in out and "material.tissue = \"none\"" in out
+    assert radius == pytest.approx(0.05, rel=0.03)
+    assert main(["design", "solve", "--map", str(tmp_path), "--E", "0.01", "--no-verify"]) != 0
+    err = capsys.readouterr().err
+    assert "--map" in err and "that separated, got 0" in err and len(err.strip().splitlines()) == 1
+
+
 @pytest.mark.xdist_group("design-runs")
 def test_backing_contact_of_table2_configurations_7_and_9():
     """The paper's Table 2 configuration 7 (s = 0.512 mm, h = 0.035 mm; its Sec. 3.3: the

@@ -581,17 +581,23 @@ def test_design_maps_fast():
     (lengths x 2, moduli x 10: the dimensionless pull-off to 0.2%), the axisymmetric cell against
     the 3D wedge at the nominal point (within 1.5%: the axisym standard mesh is -0.04% from its
     converged answer, the wedge draft -0.62%, and the two cells' converged answers differ by
-    0.07%), one solved design (max adhesion: the smaller gap) verified at the reference mesh
-    within 5%, the figures and the page."""
+    0.07%), two solved designs verified at the reference mesh (max adhesion: the smaller gap,
+    the pull-off within 5%; min strain at the preload: the smaller gap too, the paper's "small
+    spacing minimises deformation", its finer run reaching the preload), the figures and the
+    page. The peak stretch is a pointwise maximum at the rim: it moved by -14% from the map's
+    mesh to the reference (0.287 to 0.247), a mesh error reported in the table, not asserted."""
     rep = _load("design_maps").main(["--fast"])
     assert rep["map"]["points"] == 8 and rep["map"]["separated"] == 8
     (pair,) = rep["equality"]
     assert abs(pair["difference"]["pull_off_stress_over_E"]) < 2e-3, pair
     (spot,) = rep["spot_check"]
     assert abs(spot["error"]) < 0.015, spot
-    (design,) = rep["designs"]
+    design, least = rep["designs"]
+    assert design["objective"] == "max-adhesion" and least["objective"] == "min-strain"
     assert design["verify_reason"] == "separated" and abs(design["fine_change"]) < 0.05, design
     assert design["s_over_r"] == pytest.approx(0.128 / 0.07, rel=0.05)  # the smaller gap of the map
+    assert least["s_over_r"] == pytest.approx(0.128 / 0.07, rel=0.05), least
+    assert least["fidelity"] == "reference" and 0 < least["verified_strain"] < 1, least
     for name in rep["figures"]:
         assert (STUDIES / "out" / name).stat().st_size > 10_000
     assert rep["page"]["megabytes"] > 1

@@ -33,7 +33,8 @@ def add_parser(sub) -> None:
     p_solve.add_argument("--tissue", help="tissue preset (neural, pvc, aorta, bowel)")
     p_solve.add_argument("--E", type=float, help="tissue Young's modulus, MPa (overrides the preset's)")
     p_solve.add_argument("--w", type=float, help="adhesion energy, N/mm (overrides the preset's)")
-    p_solve.add_argument("--objective", default="max-adhesion", help="max-adhesion | min-adhesion")
+    p_solve.add_argument("--objective", default="max-adhesion",
+                         help="max-adhesion | min-adhesion | min-strain (the least tissue strain at the preload)")
     p_solve.add_argument("--max-strain", type=float, default=math.inf,
                          help="peak principal strain limit in the tissue, lambda_max - 1 (default none)")
     p_solve.add_argument("--r", nargs=2, type=float, metavar=("LOW", "HIGH"), help="radius bounds, mm")
@@ -96,51 +97,62 @@ def _tqdm(total):
     return tqdm(total=total, desc="map points", file=sys.stderr, disable=not sys.stderr.isatty())
 
 
+def _kpa(stress: float) -> str:
+    return f"{stress * 1e3:.4g} kPa" if math.isfinite(stress) else "pull-off not known"
+
+
 def cmd_solve(args, out) -> int:
     import time
 
-    from ngrve.design.maps import peak_strain, read_points, read_spec
-    from ngrve.design.solve import Bounds, Surrogate, solve, solve_verified, tissue_values, verify
+    from ngrve.design.maps import read_points, read_spec
+    from ngrve.design.solve import (Bounds, Surrogate, objective_named, solve, solve_verified,
+                                    tissue_values, verify)
 
     t0 = time.perf_counter()
+    goal = objective_named(args.objective)
     name, E, w = tissue_values(args.tissue, args.E, args.w)
     points = read_points(args.map)
     base = read_spec(args.map).base
-    surrogate = Surrogate(points, E=E)
+    surrogate = Surrogate(points, E=E, objective=goal.name)
     _quiet_mesh_warnings()
+    kind = "peak strain" if goal.adhesion else "strain at the preload"
 
     def box(given, i):
         return tuple(given) if given else (math.exp(surrogate.lo[i]), math.exp(surrogate.hi[i]))
 
+    def ran(p):
+        return (f"{_kpa(p['pull_off_stress'] if p.get('ok') else math.nan)}, {kind} {goal.strain(p):.3g}"
+                + ("" if p.get("ok") else f" ({p['reason'][:60]})") if goal.qualifies(p) else p["reason"][:60])
+
     bounds = Bounds(box(args.r, 0), box(args.h_over_r, 1), box(args.s_over_r, 2))
     rows = [("tissue", f"{name} (E {E:g} MPa, w {w:g} N/mm)"),
-            ("objective", f"{args.objective}, peak strain <= {args.max_strain:g}")]
+            ("objective", f"{goal.name}, {kind} <= {args.max_strain:g}")]
     if args.no_verify:
-        design = solve(surrogate, E, bounds, args.objective, args.max_strain, name, w)
+        design = solve(surrogate, E, bounds, goal.name, args.max_strain, name, w)
     else:
-        solved = solve_verified(points, E, bounds, args.objective, args.max_strain, name, w, base=base)
+        solved = solve_verified(points, E, bounds, goal.name, args.max_strain, name, w, base=base)
         design = solved.design
         for k, (d, p) in enumerate(solved.rounds, start=1):
-            ran = f"{p['pull_off_stress'] * 1e3:.4g} kPa, strain {peak_strain(p):.3g}" if p["ok"] else p["reason"][:60]
             rows.append((f"round {k}", f"r {d.r:.4g} mm, h/r {d.h_over_r:.3g}, s/r {d.s_over_r:.3g}: predicted "
-                                       f"{d.pull_off_stress * 1e3:.4g} kPa, strain {d.strain:.3g}; run {ran}"))
+                                       f"{_kpa(d.pull_off_stress)}, {kind} {d.strain:.3g}; run {ran(p)}"))
         rows.append(("infill", "converged (a run agreed with its prediction)" if solved.converged
                      else f"not converged in {len(solved.rounds)} rounds: the best run is taken"))
     rows += [("pillar_radius", f"{design.r:.4g} mm"),
              ("pillar_height", f"{design.h_over_r * design.r:.4g} mm  (h/r {design.h_over_r:.3g})"),
              ("spacing (gap)", f"{design.s_over_r * design.r:.4g} mm  (s/r {design.s_over_r:.3g})"),
-             ("predicted", f"pull-off stress {design.pull_off_stress * 1e3:.4g} kPa, peak strain {design.strain:.3g}")]
+             ("predicted", f"pull-off stress {_kpa(design.pull_off_stress)}, {kind} {design.strain:.3g}")]
     if not args.no_verify:
         p = solved.point
-        rows.append(("at the map's mesh", f"{p['pull_off_stress'] * 1e3:.4g} kPa, peak strain {peak_strain(p):.3g} ({p['reason']})"))
+        rows.append(("at the map's mesh", f"{ran(p)} ({p['reason']})"))
     if design.best_map_point:
         b = design.best_map_point
         rows.append(("best map point", f"r {b['r']:.4g} mm, h/r {b['h_over_r']:.3g}, s/r {b['s_over_r']:.3g}: "
-                                       f"{b['pull_off_stress'] * 1e3:.4g} kPa, strain {b['strain']:.3g} (E {b['E']:g} MPa)"))
+                                       f"{_kpa(b['pull_off_stress'])}, {kind} {b['strain']:.3g} (E {b['E']:g} MPa)"))
     if not args.no_verify:
         v = verify(design, base=base)
-        rows.append(("finer mesh", f"{v['pull_off_stress'] * 1e3:.4g} kPa ({100 * (v['pull_off_stress'] / p['pull_off_stress'] - 1):+.2f}% "
-                                   f"from the map's mesh), peak strain {v['strain']:.3g}; fidelity {v['fidelity']}, "
+        change = (goal.value(v) / goal.value(p) - 1) if goal.adhesion else (v["strain"] / goal.strain(p) - 1)
+        rows.append(("finer mesh", f"{_kpa(v['pull_off_stress'])}, {kind} {v['strain']:.3g} ({100 * change:+.2f}% "
+                                   f"from the map's mesh in the objective's figure); fidelity {v['fidelity']}, "
                                    f"{v['dofs']} DOFs, {v['wall_time']:.1f} s, {v['reason']}"
                                    + "".join(f"; before: {f}" for f in v["failed"])))
     rows.append(("time", f"{time.perf_counter() - t0:.1f} s"))

@@ -101,15 +101,20 @@ FAST = MapSpec(tissues=("pvc", "bowel"), radii=(0.07,), h_over_r=(0.5, 1.0),
 
 
 def point_keys(tissue: str, r: float, h_over_r: float, s_over_r: float,
-               pressure_ratio: float = PRESSURE_RATIO, E: float | None = None) -> dict:
-    """The dotted config keys of one map point (module docstring); ``E`` (MPa) instead of the
-    tissue's own modulus, with its adhesion energy."""
-    t = tissues.tissue(tissue)
-    label = tissue if E is None or E == t.E else "none"  # another modulus: not the preset
+               pressure_ratio: float = PRESSURE_RATIO, E: float | None = None,
+               work: float | None = None) -> dict:
+    """The dotted config keys of one map point (module docstring); ``E`` (MPa) and ``work``
+    (N/mm) instead of the tissue's own modulus and adhesion energy. ``tissue = "none"``: a tissue
+    given by E (and work) alone; ConfigError without E."""
+    t = None if tissue == "none" else tissues.tissue(tissue)
+    if t is None and E is None:
+        raise ConfigError("--E", "a design without a tissue preset needs the tissue's modulus")
     E = t.E if E is None else E
+    w = work if work is not None and math.isfinite(work) else (t.work if t else NOMINAL.cohesive.work)
+    label = tissue if t is not None and E == t.E and w == t.work else "none"  # else not the preset
     s = s_over_r * r
     area = hexagonal_cell_area(lattice_pitch(s, r, "gap"))
-    return {"material.tissue": label, "material.shear_modulus": E / 3, "cohesive.work": t.work,
+    return {"material.tissue": label, "material.shear_modulus": E / 3, "cohesive.work": w,
             "geometry.pillar_radius": r, "geometry.pillar_height": h_over_r * r,
             "geometry.spacing": s, "geometry.spacing_is": "gap",
             "geometry.rim_fillet": FILLET_OVER_R * r,
@@ -222,6 +227,13 @@ def peak_strain(point: dict) -> float:
     values = [v for v in (point.get("stretch_preload"), point.get("stretch_peak"))
               if isinstance(v, (int, float)) and math.isfinite(v)]
     return max(values) - 1 if values else math.nan
+
+
+def preload_strain(point: dict) -> float:
+    """lambda_pre - 1 of a map point: its peak principal stretch at the end of the compression,
+    less one (NaN if the run did not reach the preload)."""
+    v = point.get("stretch_preload")
+    return v - 1 if isinstance(v, (int, float)) and math.isfinite(v) else math.nan
 
 
 def _snapped_at_peak(row: dict) -> bool:

@@ -10,13 +10,15 @@
    (:func:`ngrve.design.groups.scaled`) and their dimensionless answers.
 4. **Spot-check**: the axisymmetric cell against the exact 3D wedge at 18 map points (3 geometries
    x 4 tissues, 2 more x the 3 stiffer tissues), both at their default meshes.
-5. **One solved design per tissue** (``ngrve design solve``: max adhesion under a peak strain limit),
-   each verified by a fresh run at ``mesh.fidelity = "reference"``.
+5. **One solved design per tissue** (``ngrve design solve``: max adhesion under a peak strain limit;
+   on the neural tissue, whose runs reach the preload but never separate, also the least tissue
+   strain at the preload, ``min-strain``, its electrodes' criterion), each verified by a fresh run
+   at ``mesh.fidelity = "reference"``.
 6. **Pareto fronts** (adhesion against the tissue's peak stretch, the paper's Table 2 marked) and
    the paper's claims answered from the map; the offline page (``ngrve design page``).
 
-``--fast`` (CI): the 8-point map, one equality pair, one spot-check point, one
-solved design (pvc, no strain limit) verified at the reference mesh. Writes studies/out/design_maps.md / .json and
+``--fast`` (CI): the 8-point map, one equality pair, one spot-check point, two
+solved designs (pvc, no strain limit: max adhesion and min strain) verified at the reference mesh. Writes studies/out/design_maps.md / .json and
 figures; the page goes to studies/out/design/design.html.
 """
 
@@ -41,6 +43,9 @@ SPOT_GEOMETRIES = ((0.07, 1.0, 0.256 / 0.07), (0.04, 0.5, 0.128 / 0.07), (0.14, 
 # the backing-contact corner and close, tall pillars
 SPOT_MORE = ((0.025, 0.5, 1.024 / 0.07), (0.1, 1.5, 0.064 / 0.07))
 STRAIN_LIMIT = 1.0   # lambda_max - 1: stretch 2 anywhere in the tissue, at the preload or the peak
+# each tissue's application's own criterion beside adhesion (the paper's Sec. 4): the neural
+# electrode wants contact with little local deformation (and no map run separates there)
+EXTRA_OBJECTIVES = {"neural": ("min-strain",)}
 
 
 def run_map(spec, folder, workers=None):
@@ -105,37 +110,50 @@ def _find(points, tissue, r, h, s):
     return None
 
 
-def solve_designs(points, tissues_, max_strain, fidelity, base):
-    """One design per tissue (``ngrve design solve``: infill rounds at the map's mesh, then a run
-    at ``fidelity``): max adhesion under the strain limit, and without it where none meets it."""
+def solve_designs(points, tissues_, max_strain, fidelity, base, objectives=None):
+    """Designs per tissue (``ngrve design solve``: infill rounds at the map's mesh, then a run
+    at ``fidelity``): max adhesion under the strain limit, and without it where none meets it;
+    and each tissue's further objectives in ``objectives`` (tissue -> names, e.g. the neural
+    electrode's ``min-strain``: the least tissue strain at the preload, the figure its runs do
+    reach), under the same limit."""
     from ngrve.config import ConfigError
-    from ngrve.design.solve import Bounds, Surrogate, solve_verified, tissue_values, verify
+    from ngrve.design.solve import Bounds, Surrogate, objective_named, solve_verified, tissue_values, verify
 
     rows = []
     for name in tissues_:
         _, E, w = tissue_values(name, None, None)
-        for limit in (max_strain, math.inf):
+        tries = [("max-adhesion", max_strain), ("max-adhesion", math.inf)]
+        tries += [(o, max_strain) for o in (objectives or {}).get(name, ())]
+        done = set()
+        for goal_name, limit in tries:
+            if goal_name in done:
+                continue
+            goal = objective_named(goal_name)
             t0 = time.perf_counter()
             try:
-                sur = Surrogate(points, E=E)
+                sur = Surrogate(points, E=E, objective=goal_name)
                 box = Bounds(*[(math.exp(sur.lo[i]), math.exp(sur.hi[i])) for i in range(3)])
-                solved = solve_verified(points, E, box, "max-adhesion", limit, name, w, base=base)
+                solved = solve_verified(points, E, box, goal_name, limit, name, w, base=base)
             except ConfigError as exc:
-                rows.append({"tissue": name, "max_strain": limit, "error": str(exc)})
+                rows.append({"tissue": name, "objective": goal_name, "max_strain": limit, "error": str(exc)})
                 continue
             d, p = solved.design, solved.point
             v = verify(d, base=base, fidelity=fidelity)
-            rows.append({"tissue": name, "max_strain": limit, "r": d.r, "h_over_r": d.h_over_r,
-                         "s_over_r": d.s_over_r, "rounds": len(solved.rounds), "converged": solved.converged,
-                         "round_errors": [r[1]["pull_off_stress"] / r[0].pull_off_stress - 1 if r[1]["ok"] else None
-                                          for r in solved.rounds],
-                         "map_mesh_kpa": 1e3 * p["pull_off_stress"], "map_mesh_strain": peak_strain(p),
+            force = p["pull_off_stress"] if p.get("ok") else math.nan
+            rows.append({"tissue": name, "objective": goal_name, "max_strain": limit, "r": d.r,
+                         "h_over_r": d.h_over_r, "s_over_r": d.s_over_r, "rounds": len(solved.rounds),
+                         "converged": solved.converged,
+                         "round_errors": [goal.value(q) / goal.predicted((e.pull_off_stress, e.strain, e.feasible)) - 1
+                                          if goal.qualifies(q) else None for e, q in solved.rounds],
+                         "map_mesh_kpa": 1e3 * force, "map_mesh_strain": goal.strain(p),
+                         "map_mesh_reason": p["reason"],
                          "verified_kpa": 1e3 * v["pull_off_stress"], "verified_strain": v["strain"],
-                         "fine_change": v["pull_off_stress"] / p["pull_off_stress"] - 1,
+                         "fine_change": (v["pull_off_stress"] / force - 1) if goal.adhesion
+                         else v["strain"] / goal.strain(p) - 1,
                          "verify_reason": v["reason"], "verify_dofs": v["dofs"], "fidelity": v["fidelity"],
                          "verify_failed": v["failed"],
                          "best_map_point": d.best_map_point, "seconds": time.perf_counter() - t0})
-            break
+            done.add(goal_name)
     return rows
 
 
@@ -341,7 +359,8 @@ def main(argv=None) -> dict:
     logging.getLogger("ngrve.simulate").setLevel(logging.ERROR)  # map points: outside the measured rows by design
     report["designs"] = solve_designs(points, ("pvc",) if args.fast else spec.tissues,
                                       math.inf if args.fast else STRAIN_LIMIT,
-                                      "reference", spec.base)
+                                      "reference", spec.base,
+                                      {"pvc": ("min-strain",)} if args.fast else EXTRA_OBJECTIVES)
     for d in report["designs"]:
         print("design", json.dumps(d, default=str))
     report["claims"] = claims(points)
@@ -424,15 +443,18 @@ def markdown(rep, spec) -> str:
         for r in rep["moduli"]:
             lines.append(f"| {1e3 * r['E']:.3g} | {r['kpa']:.4g} | {r['over_E']:.4g} | {r['stretch_peak']:.3g} | {r['reason'][:50]} |")
     lines += ["", f"Solved designs (`ngrve design solve`: max adhesion, peak strain <= {STRAIN_LIMIT:g}, else "
-              "without the limit; infill rounds at the map's mesh until a run agrees with its prediction "
-              "within 5%, then a run at a finer preset):", "",
-              "| tissue | strain limit | r mm | h/r | s/r | rounds | run at the map's mesh kPa (strain) | finer run kPa (strain) | change | finer run |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "without the limit; min-strain: the least tissue strain at the preload, under the same limit; "
+              "infill rounds at the map's mesh until a run agrees with its prediction "
+              "within 5% in the objective's figure, then a run at a finer preset; the change is of that figure; "
+              "strain is peak strain for max-adhesion, the strain at the preload for min-strain):", "",
+              "| tissue | objective | strain limit | r mm | h/r | s/r | rounds | run at the map's mesh kPa (strain) | finer run kPa (strain) | change | finer run |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for d in rep["designs"]:
+        goal = d.get("objective", "max-adhesion")
         if "error" in d:
-            lines.append(f"| {d['tissue']} | {d['max_strain']:g} | {d['error']} ||||||||")
+            lines.append(f"| {d['tissue']} | {goal} | {d['max_strain']:g} | {d['error']} ||||||||")
             continue
-        lines.append(f"| {d['tissue']} | {d['max_strain']:g} | {d['r']:.4g} | {d['h_over_r']:.3g} | {d['s_over_r']:.3g} | "
+        lines.append(f"| {d['tissue']} | {goal} | {d['max_strain']:g} | {d['r']:.4g} | {d['h_over_r']:.3g} | {d['s_over_r']:.3g} | "
                      f"{d['rounds']} ({'converged' if d['converged'] else 'not converged'}) | "
                      f"{d['map_mesh_kpa']:.4g} ({d['map_mesh_strain']:.3g}) | {d['verified_kpa']:.4g} ({d['verified_strain']:.3g}) | "
                      f"{100 * d['fine_change']:+.2f}% | {d['fidelity']}, {d['verify_dofs']} DOFs, {d['verify_reason'][:60]}"
