@@ -11,6 +11,11 @@ of CPUs a process may use (:func:`cores`) is the smallest of
 - the cgroup CPU quota (``cpu.max``, cgroup v2, or ``cpu.cfs_quota_us / cpu.cfs_period_us``,
   v1), rounded up: a container limited to 1.5 CPUs gets 2 threads.
 
+A process started by an MPI launcher (``mpirun -np N``, ``mpiexec``, ``srun --mpi``) as one of
+N > 1 ranks (:func:`mpi_ranks`, read from the launcher's environment) is refused by
+:func:`refuse_mpi` before any work: ngrve does not yet distribute one run over ranks, so each
+rank would run the whole problem and all would write the same history file.
+
 ``solver.threads = 0`` means that number; :func:`task_manager` sets NGSolve's threads to it and
 limits the BLAS and MKL (pardiso) thread pools already loaded into the process to the same.
 """
@@ -107,3 +112,28 @@ def task_manager(threads: int = 0):
     limit_library_threads(n)
     ng.SetNumThreads(n)
     return ng.TaskManager()
+
+
+# the world size that MPI launchers hand each rank: MPICH / Intel MPI (hydra, PMI), Open MPI,
+# MVAPICH, PMIx
+MPI_SIZE_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "MV2_COMM_WORLD_SIZE", "PMIX_SIZE")
+
+
+def mpi_ranks(environ=None) -> int:
+    """The number of MPI ranks this process was started as one of (1 outside a launcher)."""
+    environ = os.environ if environ is None else environ
+    sizes = [_positive_int(environ.get(name)) for name in MPI_SIZE_VARIABLES]
+    return max([s for s in sizes if s] or [1])
+
+
+def refuse_mpi(environ=None) -> None:
+    """NgrveError (one line) where this process is one of several MPI ranks (module docstring)."""
+    from .errors import NgrveError
+
+    n = mpi_ranks(environ)
+    if n > 1:
+        raise NgrveError(f"started as one of {n} MPI ranks: one ngrve run does not yet distribute "
+                         "over MPI ranks (each rank would run the whole problem and write the same "
+                         "history); run one process (solver.threads for its cores), or many runs "
+                         "with `ngrve sweep --workers N`")
+

@@ -29,7 +29,7 @@ from .meshing import MeshedModel, build_mesh
 from .physics.adhesion import AdhesionProblem
 from .physics.tissue import TissueProbe
 from .solve.protocol import Protocol, ProtocolState, RunResult, StepRecord
-from .runtime import task_manager
+from .runtime import refuse_mpi, task_manager
 
 log = logging.getLogger(__name__)
 
@@ -263,6 +263,7 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
 
 
 def _run(config: Config, path: str, callback, command_line, resume=None) -> Simulation:
+    refuse_mpi()
     start = time.perf_counter()
     writer = None
     accuracy, known = sizing.accuracy(config)
