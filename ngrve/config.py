@@ -99,6 +99,11 @@ are not numbers; a float is accepted where an integer is expected only if it is 
     ``contact_stiffness = 0.0``
         N/mm^3, >= 0: non-penetration stiffness K_c in compression; 0 = automatic,
         max(10 K, 100 mu / h) with h the element size at the rim.
+    ``contact = "penalty"``
+        ``"penalty"`` (K_c on the penetration) | ``"augmented"`` (an augmented Lagrangian: the
+        penalty shifted by the contact pressure of the last accepted step, one Uzawa update
+        per step, so the penetration left is the step's change of pressure over K_c;
+        :mod:`ngrve.physics.cohesive`). Not with a tabulated contact pressure.
     ``shear_ratio = 1.0``
         >= 0: tangential stiffness of bonded points K_t = shear_ratio x K, degraded with the
         damage like the normal secant (Abaqus's uncoupled cohesive shear); 0 = frictionless.
@@ -390,6 +395,7 @@ TissueName = Literal["none", "neural", "pvc", "aorta", "bowel"]  # ngrve.tissues
 Law = Literal["bilinear", "exponential", "tabulated"]
 Activation = Literal["contact", "footprint", "always", "none"]
 MixedMode = Literal["effective", "bk"]
+ContactMethod = Literal["penalty", "augmented"]
 Method = Literal["displacement", "arclength", "dynamic"]
 ArcConstraint = Literal["opening", "riks"]
 LineSearch = Literal["backtracking", "none"]
@@ -660,6 +666,7 @@ class CohesiveConfig(_Section, BilinearOpenings):
     activation: Activation = "contact"
     smoothing: float = field(default=0.05, metadata=_at_least(0, below=0.5))
     contact_stiffness: float = field(default=0.0, metadata=_at_least(0, "N/mm^3"))
+    contact: ContactMethod = "penalty"
     shear_ratio: float = field(default=1.0, metadata=_at_least(0))
     mixed_mode: MixedMode = "effective"
     work_shear: float = field(default=0.0, metadata=_at_least(0, "N/mm"))
@@ -731,6 +738,9 @@ class CohesiveConfig(_Section, BilinearOpenings):
     def _check(self) -> None:
         self._check_tables()
         self._check_mixed_mode()
+        if self.contact == "augmented" and self.table_pressure:
+            raise ConfigError(self._key("contact"), '"augmented" needs the contact penalty: a tabulated '
+                              'contact pressure is a compliant contact, no constraint (allowed: "penalty")')
         if self.preset != "none":
             preset = COHESIVE_PRESETS[self.preset]
             for spec in fields(self):

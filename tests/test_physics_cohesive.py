@@ -26,6 +26,7 @@ from ngrve.physics.cohesive import (
     ExponentialLaw,
     TabulatedLaw,
     contact_potential,
+    contact_pressure,
     damage_potential,
     dissipated_energy_density,
     effective_separation,
@@ -609,3 +610,36 @@ def test_tabulated_contact_is_its_pressure_table():
     plain = dataclasses.replace(law, penetrations=(), pressures=())
     pressure = -central_difference(lambda d: contact_potential(plain, d, 123.0), -x[-1:], 1e-8)
     assert pressure[0] == pytest.approx(123.0 * 0.03, rel=1e-6)
+
+
+def test_augmented_contact_is_the_penalty_shifted_by_its_multiplier():
+    """K_c Q_ec(-delta - ec + lambda / K_c): the pressure is lambda + K_c (-delta - ec) past the
+    rounding, the derivative of the potential; it vanishes at gaps beyond lambda / K_c (the
+    last step's pressure acts to that range); lambda = 0 is the penalty, exactly."""
+    law = bilinear("czm3", 0.05)
+    Kc = 10 * law.stiffness
+    ec = CONTACT_ROUNDING * law.eps
+    lam = 0.02  # MPa
+    shift = lam / Kc
+    inside = np.linspace(-2 * law.delta0, shift - 2 * ec, 201)
+    p = contact_pressure(law, inside, Kc, shift)
+    np.testing.assert_allclose(p, lam + Kc * (-inside - ec), rtol=1e-12, atol=1e-12 * lam)
+    h = 1e-7 * law.delta0
+    fd = central_difference(lambda v: contact_potential(law, v, Kc, shift), inside, h)
+    np.testing.assert_allclose(-fd, p, rtol=1e-6, atol=1e-9 * lam)
+    beyond = np.linspace(shift + 1e-9 * law.delta0, shift + 3 * law.deltaf, 101)
+    np.testing.assert_array_equal(contact_pressure(law, beyond, Kc, shift), np.zeros_like(beyond))
+    delta = np.linspace(-2 * law.delta0, law.deltaf, 301)
+    np.testing.assert_array_equal(contact_pressure(law, delta, Kc, 0.0), contact_pressure(law, delta, Kc))
+    np.testing.assert_array_equal(contact_potential(law, delta, Kc, 0.0), contact_potential(law, delta, Kc))
+
+
+def test_augmented_contact_needs_the_penalty():
+    from ngrve.config import ConfigError, load_config
+
+    with pytest.raises(ConfigError, match="cohesive.contact"):
+        load_config(None, ["cohesive.preset=none", "cohesive.law=tabulated", "cohesive.contact=augmented",
+                           "cohesive.table_opening=[0, 0.001, 0.01]", "cohesive.table_traction=[0, 0.01, 0]",
+                           "cohesive.table_penetration=[0.001, 0.01]", "cohesive.table_pressure=[0.01, 0.2]"])
+    with pytest.raises(ConfigError, match="cohesive.contact"):
+        load_config(None, ["cohesive.contact=lagrange"])

@@ -76,6 +76,46 @@ def test_hertz_frictionless_sphere():
     assert sim.result.pull_off_force < 1e-6 * -sim.result.max_compression_force
 
 
+def _hertz_ratios(*overrides):
+    """F / F_Hertz at each compression step of the frictionless sphere above (R = 20 mm, 3 el/r,
+    grip steps of 4 um to d = 0.02 mm)."""
+    sim = _run("geometry.model=probe", "geometry.probe_radius=20", "geometry.probe_height=20",
+               "cohesive.activation=none", "loading.indentation=0.02", "loading.preload=0",
+               "mesh.elements_per_radius=3", "loading.max_step=0.004", *overrides)
+    h = [r for r in sim.result.history if r.phase == "compress"]
+    d = np.array([-r.displacement for r in h])
+    return np.array([-r.force for r in h]) / (4 / 3 * 4 * 0.005 * math.sqrt(20) * d ** 1.5)
+
+
+@pytest.mark.slow
+def test_augmented_contact_removes_most_of_a_soft_penalty_s_penetration():
+    """The sphere above on a contact 250 x softer than the automatic one (K_c = 0.2 N/mm^3: a
+    penetration p / K_c of up to 7% of the indentation): the penalty's force falls 7.1% below the
+    stiff contact's at d = 0.02 mm, the augmented contact's (its multiplier one step behind) 2.8%
+    (measured 2026-12-24: 0.94899 and 0.99329 against 1.02115 of the Hertz force). Asserted: the
+    augmented contact leaves at most half of the penalty's deficit at the last two steps, and
+    equals the penalty at the automatic stiffness to 0.1%."""
+    stiff, soft = _hertz_ratios(), _hertz_ratios("cohesive.contact_stiffness=0.2")
+    augmented = _hertz_ratios("cohesive.contact_stiffness=0.2", "cohesive.contact=augmented")
+    assert np.all(stiff[-2:] - soft[-2:] > 0.05), (stiff, soft)
+    assert np.all(stiff[-2:] - augmented[-2:] < 0.5 * (stiff[-2:] - soft[-2:])), (stiff, augmented, soft)
+    stiff_augmented = _hertz_ratios("cohesive.contact=augmented")
+    np.testing.assert_allclose(stiff_augmented, stiff, rtol=1e-3)
+
+
+def test_augmented_contact_gives_the_penalty_s_pull_off_where_the_penalty_is_stiff():
+    """The nominal axisymmetric cell: the automatic contact stiffness leaves a penetration of
+    about 0.1 um at the preload, so the augmented contact may move the pull-off by its effect on
+    the preload's grip only (0.18608 against 0.18571 mN, +0.2%, measured 2026-12-24): within
+    0.5%, and both separate. A stale multiplier acting beyond its range would bond the
+    retracting substrate and move it far more."""
+    penalty = _run("geometry.cell=axisym")
+    augmented = _run("geometry.cell=axisym", "cohesive.contact=augmented")
+    assert penalty.result.reason == augmented.result.reason == "separated"
+    assert augmented.result.pull_off_force == pytest.approx(penalty.result.pull_off_force, rel=5e-3)
+    assert augmented.result.max_compression_force == pytest.approx(penalty.result.max_compression_force, rel=0.02)
+
+
 def _forces_of_cells(*overrides):
     """Force per pillar of the wedge, triangle and periodic cells after grip displacements
     -4, -8, -4 um (compression) and 4, 12 um (tension), reached in 1 um steps."""

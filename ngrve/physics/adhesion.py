@@ -48,7 +48,7 @@ import numpy as np
 
 from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
-from ngrve.physics.cohesive import cohesive_potential, contact_potential, make_law, mode_mixity
+from ngrve.physics.cohesive import cohesive_potential, make_law, mode_mixity
 from ngrve.config import Config
 from ngrve.physics.compiled import energies_for
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk_request
@@ -160,7 +160,8 @@ class AdhesionProblem:
         self.interface = Interface(self.field, rigid_surface(config), make_law(c),
                                    c.activation, K_c, mode_mixity(c), self.region, config.mesh.order,
                                    interface_rule_order(config.mesh.order, mesh.dim,
-                                                        config.mesh.interface_order))
+                                                        config.mesh.interface_order),
+                                   augmented=c.contact == "augmented")
         self.law = self.interface.law
         self.rules = self.interface.rules
         self.friction = (CoulombFriction(self.interface, c.friction, c.friction_stiffness or K_c)
@@ -348,7 +349,7 @@ class AdhesionProblem:
         f, itf = self.field, self.interface
         u, _ = f.split()
         w = f.volume_weight()
-        parts = {"contact": contact_potential(self.law, itf.gap(u), itf.penalty),
+        parts = {"contact": itf.contact_potential(u),
                  "cohesive": itf.b * cohesive_potential(self.law, itf.gap(u), itf.slip2(u), itf.m,
                                                         itf.mixity)}
         if self.friction is not None:

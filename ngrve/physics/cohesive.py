@@ -12,7 +12,13 @@ delta- = min(delta, 0) and the shear ratio beta = K_t / K,
     phi = K_c Q_ec(-delta - ec) + b phi_d(delta_e; m)
 
 The first term is frictionless non-penetration (stiffness K_c, its onset rounded over
-ec = eps / 10 and shifted so that no force acts at a positive gap); the second the
+ec = eps / 10 and shifted so that no force acts at a positive gap). With
+``cohesive.contact = "augmented"`` it is the augmented Lagrangian K_c Q_ec(-delta - ec +
+lambda / K_c), lambda >= 0 (MPa) the contact pressure of the last accepted step at the point
+(one Uzawa update per accepted step, :meth:`ngrve.physics.interface.Interface.commit`): the
+pressure is lambda + K_c (-delta - ec) where in contact, so that under a steady load the
+penetration falls from p / K_c (the penalty's) to the step's change of pressure over K_c. The
+second the
 law on the effective separation, for bonded points only (b = 1), so the fracture energy w is
 the same in opening and in shear and both tractions soften together
 (``cohesive.mixed_mode = "effective"``, the default).
@@ -372,32 +378,35 @@ def cohesive_potential(law, delta, slip2, m, mixity):
 CONTACT_ROUNDING = 0.1  # contact onset rounded over 0.1 eps, shifted to start at delta = 0
 
 
-def contact_potential(law, delta, penalty: float):
-    """Frictionless non-penetration K_c Q_ec(-delta - ec), ec = 0.1 eps (N/mm): no force at
-    positive gaps, the full penalty past a penetration of 2 ec. A law with a pressure table
+def contact_potential(law, delta, penalty: float, shift=None):
+    """Frictionless non-penetration K_c Q_ec(-delta - ec + shift) (N/mm): no force at positive
+    gaps, the full penalty past a penetration of 2 ec; ``shift`` = lambda / K_c (mm, a CF or 0)
+    the augmented Lagrangian's (module docstring; None: the penalty). A law with a pressure table
     (:class:`TabulatedLaw`) gives the compliant contact int p(x) dx, x = -delta - ec, instead,
-    its kinks rounded over ec."""
+    its kinks rounded over ec (no shift: a compliant contact is no constraint)."""
     ec = CONTACT_ROUNDING * law.eps
     if getattr(law, "pressures", ()):
         knots = (0.0,) + tuple(law.penetrations[:-1])
         return _ramp_sum(-delta - ec, knots, law.pressure_slopes(), ec, True)
-    return penalty * ramp_potential(-delta - ec, ec)
+    return penalty * ramp_potential(-delta - ec if shift is None else -delta - ec + shift, ec)
 
 
-def contact_pressure(law, delta, penalty: float):
+def contact_pressure(law, delta, penalty: float, shift=None):
     """The contact pressure p = -d(contact potential)/d delta (MPa, compressive positive) of
-    :func:`contact_potential`: K_c R_ec(-delta - ec), or the table's p(x)."""
+    :func:`contact_potential`: K_c R_ec(-delta - ec + shift), or the table's p(x)."""
     ec = CONTACT_ROUNDING * law.eps
     if getattr(law, "pressures", ()):
         knots = (0.0,) + tuple(law.penetrations[:-1])
         return _ramp_sum(-delta - ec, knots, law.pressure_slopes(), ec, False)
-    return penalty * ramp(-delta - ec, ec)
+    return penalty * ramp(-delta - ec if shift is None else -delta - ec + shift, ec)
 
 
-def interface_potential(law, delta, slip2, m, bonded, penalty: float, mixity):
+def interface_potential(law, delta, slip2, m, bonded, penalty: float, mixity, shift=None):
     """phi(delta, s; m, b) of the module docstring; ``m`` and ``bonded`` are history fields,
-    ``mixity`` a :class:`ModeMixity` (or the shear ratio beta)."""
-    return contact_potential(law, delta, penalty) + bonded * cohesive_potential(law, delta, slip2, m, mixity)
+    ``mixity`` a :class:`ModeMixity` (or the shear ratio beta), ``shift`` the contact's
+    lambda / K_c (None: the penalty)."""
+    return (contact_potential(law, delta, penalty, shift)
+            + bonded * cohesive_potential(law, delta, slip2, m, mixity))
 
 
 def dissipated_energy_density(law, m, bonded, scale2=1.0):

@@ -58,8 +58,6 @@ from dataclasses import dataclass
 import ngsolve as ng
 import numpy as np
 
-from .cohesive import contact_pressure
-
 SLIP_GUARD = 1e-24  # mm^2, added to |v|^2 under the square root (both IfPos branches are evaluated)
 STICK_ROUNDING = 0.1  # beta: half-width of the stick-slip band, in units of tau_y / eps_t
 
@@ -123,8 +121,7 @@ class CoulombFriction:
         self.sliding = ng.GridFunction(space, "friction_sliding")
         u, _ = interface.field.fields()
         self._slip_cfs = [c.Compile() for c in self.elastic_slip(u)]
-        self._pressure_cf = contact_pressure(interface.law, interface.gap(u),
-                                             interface.penalty).Compile()
+        self._pressure_cf = interface.pressure_cf
         self._renew(np.zeros(h.b.vec.size, dtype=bool))
 
     # --- kinematics and potential --------------------------------------------------------------

@@ -17,7 +17,9 @@ At a point X of the substrate's interface faces (reference area dA, names of
 History per interface quadrature point (:class:`InterfaceHistory`, on an
 ``IntegrationRuleSpaceSurface``): the largest effective separation since bonding m (mm), the
 bond flag b (0/1), e at the last accepted step (mm), x_b and n_b, the gap, position and
-surface normal at the last accepted step (g_n, x_n, n_n), and the entry face (0/1: 1 where
+surface normal at the last accepted step (g_n, x_n, n_n), with ``cohesive.contact =
+"augmented"`` the contact multiplier lambda (MPa, the pressure of the last accepted step), and
+the entry face (0/1: 1 where
 the point was beside the pillar's side wall when it was last outside the rigid body,
 ``surfaces.PillarArray.beside``; kept while it is inside); it changes only when a step is
 accepted (:meth:`Interface.commit`).
@@ -44,7 +46,8 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
-from ngrve.physics.cohesive import (as_mixity, dissipated_energy_density, effective_separation,
+from ngrve.physics.cohesive import (as_mixity, contact_pressure, contact_potential,
+                                    dissipated_energy_density, effective_separation,
                                     interface_potential, mode_scale2)
 
 log = logging.getLogger(__name__)
@@ -102,7 +105,8 @@ class InterfaceState:
 class InterfaceHistory:
     """The per-quadrature-point history of the interface region (see the module docstring)."""
 
-    def __init__(self, mesh, region, order: int, rule_order: int | None = None):
+    def __init__(self, mesh, region, order: int, rule_order: int | None = None,
+                 augmented: bool = False):
         rule_order = interface_rule_order(order, mesh.dim) if rule_order is None else rule_order
         self.rule_order = rule_order
         self.space = IntegrationRuleSpaceSurface(mesh, order=rule_order, definedon=region)
@@ -118,6 +122,7 @@ class InterfaceHistory:
         self.x_last = [ng.GridFunction(self.space, f"last_position_{i}") for i in range(dim)]
         self.n_last = [ng.GridFunction(self.space, f"last_normal_{i}") for i in range(dim)]
         self.side = ng.GridFunction(self.space, "entry_side")
+        self.multiplier = ng.GridFunction(self.space, "contact_multiplier") if augmented else None
         self._scratch = ng.GridFunction(self.space)
 
     def values(self, cf) -> np.ndarray:
@@ -132,6 +137,8 @@ class InterfaceHistory:
         fields.update({f"bond_normal_{i}": gf for i, gf in enumerate(self.n_bond)})
         fields.update(self.last_fields())
         fields["entry_side"] = self.side
+        if self.multiplier is not None:
+            fields["contact_multiplier"] = self.multiplier
         return fields
 
     def last_fields(self) -> dict[str, ng.GridFunction]:
@@ -151,11 +158,12 @@ class Interface:
     stiffness K_c (N/mm^3), ``mixity`` the :class:`~ngrve.physics.cohesive.ModeMixity` (or the
     shear ratio beta alone), ``region`` the interface boundary, ``order``
     the element order (``rule_order``: the quadrature order of the history, default
-    :func:`interface_rule_order`).
+    :func:`interface_rule_order`), ``augmented``: the contact as an augmented Lagrangian
+    (:mod:`ngrve.physics.cohesive`) instead of the penalty.
     """
 
     def __init__(self, field, surface, law, activation: str, penalty: float, mixity,
-                 region, order: int, rule_order: int | None = None):
+                 region, order: int, rule_order: int | None = None, augmented: bool = False):
         self.field = field
         self.surface = surface
         self.law = law
@@ -163,7 +171,7 @@ class Interface:
         self.penalty = penalty
         self.mixity = as_mixity(mixity)
         self.axisymmetric = field.axisymmetric
-        self.history = InterfaceHistory(field.mesh, region, order, rule_order)
+        self.history = InterfaceHistory(field.mesh, region, order, rule_order, augmented)
         self.region = region
         self.rules = self.history.rules
         self.m, self.b = self.history.m, self.history.b
@@ -175,6 +183,7 @@ class Interface:
         self.scale2_cf = (mode_scale2(self.gap(u), self.slip2(u), self.mixity, law).Compile()
                           if self.mixity.scaled else 1.0)  # l^2 of the mode mixity now
         self.bond_cfs = [cf.Compile() for cf in list(self.position(u)) + self._normal(u)]
+        self._pressure_cf = None
         x = self.position(u)
         beside = (self.surface.beside_axisymmetric(*x) if self.axisymmetric
                   else self.surface.beside(*x))
@@ -231,10 +240,30 @@ class Interface:
         norm = ng.sqrt(sum(gi * gi for gi in grad) + 1e-30)
         return [gi / norm for gi in grad]
 
+    @property
+    def pressure_cf(self):
+        """The contact pressure of the current solution (compiled CF, built on first use)."""
+        if self._pressure_cf is None:
+            self._pressure_cf = self.contact_pressure(self.field.fields()[0]).Compile()
+        return self._pressure_cf
+
+    def contact_shift(self):
+        """lambda / K_c (mm; CF) of the augmented contact, None for the penalty."""
+        m = self.history.multiplier
+        return m / self.penalty if m is not None else None
+
+    def contact_potential(self, u):
+        """The non-penetration part of phi (N/mm; CF) of the displacement ``u``."""
+        return contact_potential(self.law, self.gap(u), self.penalty, self.contact_shift())
+
+    def contact_pressure(self, u):
+        """The contact pressure (MPa, compressive positive; CF) of the displacement ``u``."""
+        return contact_pressure(self.law, self.gap(u), self.penalty, self.contact_shift())
+
     def potential(self, u):
         """phi(g, s; m, b) (N/mm; CF) of the displacement ``u`` (trial functions)."""
         return interface_potential(self.law, self.gap(u), self.slip2(u), self.m, self.b,
-                                   self.penalty, self.mixity)
+                                   self.penalty, self.mixity, self.contact_shift())
 
     # --- values at the history's points --------------------------------------------------------
     def gap_values(self) -> np.ndarray:
@@ -302,9 +331,12 @@ class Interface:
         b[new] = 1.0
 
     def commit(self) -> None:
-        """Accept the converged state: bond the points that touched during the step (where they
-        touched), raise the damage history, keep the state for the next step's bonds."""
+        """Accept the converged state: the augmented contact's multiplier becomes the pressure
+        now, bond the points that touched during the step (where they touched), raise the damage
+        history, keep the state for the next step's bonds."""
         h = self.history
+        if h.multiplier is not None:  # the Uzawa update, with this step's entry faces
+            h.multiplier.vec.FV().NumPy()[:] = self.history.values(self.pressure_cf)
         gap = None
         if self.activation == "contact":
             gap = self.gap_values()
