@@ -265,7 +265,7 @@ def test_design_solve_command_on_a_map_where_no_run_separated(tmp_path, capsys):
     assert main(["design", "solve", "--map", str(tmp_path), "--E", "0.01", "--objective", "min-strain",
                  "--no-verify"]) == 0
     out = capsys.readouterr().out
-    assert "min-strain, strain at the preload <= inf" in out and "pull-off not known" in out
+    assert "min-strain, strain at the preload <= inf" in out and "pull-off stress not known" in out
     radius = float(out.split("pillar_radius")[1].split()[0])
     assert "cohesive.work = 0.0003" in out and "material.tissue = \"none\"" in out
     assert radius == pytest.approx(0.05, rel=0.03)

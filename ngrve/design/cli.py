@@ -98,7 +98,7 @@ def _tqdm(total):
 
 
 def _kpa(stress: float) -> str:
-    return f"{stress * 1e3:.4g} kPa" if math.isfinite(stress) else "pull-off not known"
+    return f"{stress * 1e3:.4g} kPa" if math.isfinite(stress) else "not known"
 
 
 def cmd_solve(args, out) -> int:
@@ -121,8 +121,8 @@ def cmd_solve(args, out) -> int:
         return tuple(given) if given else (math.exp(surrogate.lo[i]), math.exp(surrogate.hi[i]))
 
     def ran(p):
-        return (f"{_kpa(p['pull_off_stress'] if p.get('ok') else math.nan)}, {kind} {goal.strain(p):.3g}"
-                + ("" if p.get("ok") else f" ({p['reason'][:60]})") if goal.qualifies(p) else p["reason"][:60])
+        return (f"pull-off {_kpa(p['pull_off_stress'] if p.get('ok') else math.nan)}, {kind} {goal.strain(p):.3g}"
+                if goal.qualifies(p) else "")
 
     bounds = Bounds(box(args.r, 0), box(args.h_over_r, 1), box(args.s_over_r, 2))
     rows = [("tissue", f"{name} (E {E:g} MPa, w {w:g} N/mm)"),
@@ -134,7 +134,8 @@ def cmd_solve(args, out) -> int:
         design = solved.design
         for k, (d, p) in enumerate(solved.rounds, start=1):
             rows.append((f"round {k}", f"r {d.r:.4g} mm, h/r {d.h_over_r:.3g}, s/r {d.s_over_r:.3g}: predicted "
-                                       f"{_kpa(d.pull_off_stress)}, {kind} {d.strain:.3g}; run {ran(p)}"))
+                                       f"pull-off {_kpa(d.pull_off_stress)}, {kind} {d.strain:.3g}; run {ran(p)}"
+                                       f"{'; ' if ran(p) else ''}{p['reason'][:60]}"))
         rows.append(("infill", "converged (a run agreed with its prediction)" if solved.converged
                      else f"not converged in {len(solved.rounds)} rounds: the best run is taken"))
     rows += [("pillar_radius", f"{design.r:.4g} mm"),
@@ -147,11 +148,11 @@ def cmd_solve(args, out) -> int:
     if design.best_map_point:
         b = design.best_map_point
         rows.append(("best map point", f"r {b['r']:.4g} mm, h/r {b['h_over_r']:.3g}, s/r {b['s_over_r']:.3g}: "
-                                       f"{_kpa(b['pull_off_stress'])}, {kind} {b['strain']:.3g} (E {b['E']:g} MPa)"))
+                                       f"pull-off {_kpa(b['pull_off_stress'])}, {kind} {b['strain']:.3g} (E {b['E']:g} MPa)"))
     if not args.no_verify:
         v = verify(design, base=base)
         change = (goal.value(v) / goal.value(p) - 1) if goal.adhesion else (v["strain"] / goal.strain(p) - 1)
-        rows.append(("finer mesh", f"{_kpa(v['pull_off_stress'])}, {kind} {v['strain']:.3g} ({100 * change:+.2f}% "
+        rows.append(("finer mesh", f"pull-off {_kpa(v['pull_off_stress'])}, {kind} {v['strain']:.3g} ({100 * change:+.2f}% "
                                    f"from the map's mesh in the objective's figure); fidelity {v['fidelity']}, "
                                    f"{v['dofs']} DOFs, {v['wall_time']:.1f} s, {v['reason']}"
                                    + "".join(f"; before: {f}" for f in v["failed"])))

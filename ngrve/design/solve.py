@@ -76,7 +76,7 @@ class Objective:
         return _finite(preload_strain(point)) and preload_strain(point) > 0
 
     def value(self, point: dict) -> float:
-        return point.get("pull_off_stress", math.nan) if self.adhesion else preload_strain(point)
+        return _pull_off(point) if self.adhesion else preload_strain(point)
 
     def predicted(self, prediction: tuple[float, float, float]) -> float:
         """The figure from a (pull-off stress, strain, success) prediction."""
@@ -289,7 +289,13 @@ def _best_map_point(surrogate: Surrogate, E: float, bounds: Bounds, max_strain: 
         return {}
     best = min(cand, key=lambda p: goal.sense * goal.value(p))
     return ({k: best[k] for k in ("E", "r", "h_over_r", "s_over_r")}
-            | {"pull_off_stress": best.get("pull_off_stress", math.nan), "strain": goal.strain(best)})
+            | {"pull_off_stress": _pull_off(best), "strain": goal.strain(best)})
+
+
+def _pull_off(point: dict) -> float:
+    """The pull-off stress of a point that separated (MPa); NaN otherwise (a run that stopped
+    early holds at most a lower bound)."""
+    return point.get("pull_off_stress", math.nan) if point.get("ok") else math.nan
 
 
 @dataclass(frozen=True)
@@ -343,7 +349,7 @@ def solve_verified(points: list[dict], E: float, bounds: Bounds, objective: str 
         match = next(q for q in points if all(math.isclose(q[k], best[k], rel_tol=1e-9)
                                                for k in ("E", "r", "h_over_r", "s_over_r")) and goal.qualifies(q))
         d = dataclasses.replace(design, r=match["r"], h_over_r=match["h_over_r"], s_over_r=match["s_over_r"],
-                                pull_off_stress=match.get("pull_off_stress", math.nan), strain=goal.strain(match))
+                                pull_off_stress=_pull_off(match), strain=goal.strain(match))
         return Solved(d, match, rounds, converged)
     raise ConfigError("--max-strain", f"no run of the surrogate's optima met the strain limit "
                       f"{max_strain:g} in {len(rounds)} rounds")
@@ -376,7 +382,7 @@ def verify(design: Design, base: dict | None = None, fidelity: str = "reference"
             break
         failed.append(f"{name}: {point['reason'][:80]}")
     strain = goal.strain(point)
-    force = point.get("pull_off_stress", math.nan) if point.get("ok") else math.nan
+    force = _pull_off(point)
     return {"pull_off_stress": force, "strain": strain, "reason": point["reason"],
             "dofs": point["dofs"], "wall_time": point["wall_time"], "fidelity": name, "failed": failed,
             "pull_off_error": force / design.pull_off_stress - 1 if design.pull_off_stress else math.nan,
