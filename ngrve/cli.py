@@ -439,7 +439,7 @@ def main(argv=None) -> int:
         commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep,
                     "info": cmd_info, "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale,
                     "design": cmd_design}
-        return commands[args.command](args)
+        return commands[args.command](args, sys.stdout)  # the stream of now, not of import time
     except ConfigError as exc:
         print(f"ngrve: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
