@@ -336,6 +336,7 @@ def test_rim_band_fast():
     assert fine["band_size"] == pytest.approx(coarse["band_size"] / 2)
     assert abs(fine["pull_off_force"] - ref) < abs(coarse["pull_off_force"] - ref)
     assert abs(fine["pull_off_force"] / ref - 1) < 0.01
+    assert all(1 < r["stretch_preload"] < 3 for r in rows)  # the tissue's peak stretch, reported
 
 
 def test_axisym_rim_band_family_converges(tmp_path):

@@ -16,6 +16,9 @@ fillet radii of the rim and l / n in the rest of the band, so that small fillets
 with ``--core 3`` at n = 4 and 8). ``--fast`` (CI): the default 7 um fillet at n = 2 and 4,
 checked against the finest band run stored in studies/data/references.json.
 
+Per run also the tissue's peak principal stretch at the preload (:mod:`ngrve.physics.tissue`):
+how the strain at the rim grows as the fillet shrinks and the mesh refines.
+
 Writes studies/out/rim_band.md and rim_band.json.
 """
 
@@ -85,6 +88,7 @@ def run(fillet: float, n: float, folder: pathlib.Path, core: float = 0.0, cell: 
     r = sim.result
     return {"fillet": fillet, "n": n, "band_size": rim_band(config).size,
             "pull_off_force": r.pull_off_force, "finished": r.completed, "reason": r.reason,
+            "stretch_preload": sim.figures.get("tissue_stretch_preload", math.nan),
             "dofs": sim.dofs, "steps": r.steps, "newton": r.newton_iterations,
             "wall": time.perf_counter() - t0}
 
@@ -111,8 +115,8 @@ def main(argv=None) -> dict:
     folder = OUT / name
     folder.mkdir(parents=True, exist_ok=True)
     rows = [run(f, n, folder, args.core, args.cell) for f in fillets for n in levels]
-    lines = ["| rim fillet (um) | n | band element (um) | DOFs | pull-off (mN) | change | ended | wall s |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| rim fillet (um) | n | band element (um) | DOFs | pull-off (mN) | change | peak stretch at the preload | ended | wall s |",
+             "|---|---|---|---|---|---|---|---|---|"]
     families = {}
     for f in fillets:
         family = [r for r in rows if r["fillet"] == f]
@@ -124,7 +128,8 @@ def main(argv=None) -> dict:
                       else f"{1e3 * (r['pull_off_force'] - previous):+.5f}")
             previous = r["pull_off_force"] if r["finished"] else None
             lines.append(f"| {1e3 * f:g} | {r['n']:g} | {1e3 * r['band_size']:.3f} | {r['dofs']} | "
-                         f"{1e3 * r['pull_off_force']:.5f} | {change} | {r['reason']} | {r['wall']:.1f} |")
+                         f"{1e3 * r['pull_off_force']:.5f} | {change} | {r['stretch_preload']:.4g} | "
+                         f"{r['reason']} | {r['wall']:.1f} |")
     summary = ["| rim fillet (um) | observed order | Richardson estimate (mN) | error bar (mN) |",
                "|---|---|---|---|"]
     for f, e in families.items():
