@@ -152,3 +152,36 @@ def richardson(levels, min_order: float = 1.0) -> Extrapolation:
         return Extrapolation(F3, estimate, order, abs(d23), monotone, used)
     finest = levels[-1][1] if levels else math.nan
     return Extrapolation(finest, math.nan, math.nan, math.nan, None)
+
+
+def error_series(results: dict, levels, figures) -> list[dict]:
+    """The relative errors of a mesh family per load level and figure, each with its
+    :func:`richardson` extrapolation.
+
+    ``results``: mesh (elements per length, growing with refinement) -> {"rows": [...]}, each
+    row a dict with its level ``x`` and the figures; ``figures``: (key, exact key, label)
+    triples. For each of ``levels`` that every mesh has, and each figure: {"x", "figure",
+    "errors": [(mesh, row[key] / row[exact key] - 1)] by mesh, "extrapolation"}."""
+    table = []
+    for x in levels:
+        rows = {m: next((r for r in res["rows"] if r["x"] == x), None) for m, res in results.items()}
+        if any(r is None for r in rows.values()):
+            continue
+        for key, exact_key, label in figures:
+            errors = [(m, rows[m][key] / rows[m][exact_key] - 1) for m in sorted(rows)]
+            table.append({"x": x, "figure": label, "errors": errors, "extrapolation": richardson(errors)})
+    return table
+
+
+def error_series_lines(table: list[dict]) -> list[str]:
+    """Markdown rows "| level | figure | error at each mesh | observed order | Richardson
+    error |" of an :func:`error_series` table (a numeric level to two decimals)."""
+    lines = []
+    for row in table:
+        ex = row["extrapolation"]
+        x = f"{row['x']:.2f}" if isinstance(row["x"], (int, float)) else str(row["x"])
+        errors = " | ".join(f"{100 * e:+.2f}%" for _, e in row["errors"])
+        order = f"{ex.order:.2f}" if math.isfinite(ex.order) else "-"
+        lines.append(f"| {x} | {row['figure']} | {errors} | {order} | {ex.error_text()} |")
+    return lines
+

@@ -50,7 +50,7 @@ import numpy as np
 
 from ngrve import reference
 from ngrve.config import load_config
-from ngrve.estimate import richardson
+from ngrve.estimate import error_series, error_series_lines
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
@@ -174,19 +174,13 @@ SERIES_FIGURES = (("stick_radius", "expected_radius", "stick radius c / a"),
 def series(results: dict[float, dict]) -> dict:
     """Per Q level and figure: its relative error against Cattaneo-Mindlin at each mesh (the
     reference takes each mesh's own measured contact radius a), the observed order, and the
-    Richardson estimate of that error with its bar (``results``: :func:`compare` by mesh)."""
+    Richardson estimate of that error with its bar (``results``: :func:`compare` by mesh;
+    :func:`ngrve.estimate.error_series`)."""
     table = []
-    for x in LEVELS:
-        rows = {m: next((r for r in res["rows"] if r["x"] == x), None) for m, res in results.items()}
-        if any(r is None for r in rows.values()):
-            continue
-        for key, exact_key, label in SERIES_FIGURES:
-            errors = [(m, rows[m][key] / rows[m][exact_key] - 1) for m in sorted(rows)]
-            ex = richardson(errors)
-            table.append({"x": x, "figure": label, "errors": errors, "order": ex.order,
-                          "estimate": ex.estimate, "bar": ex.error,
-                          "extrapolated": math.isfinite(ex.estimate), "monotone": ex.monotone,
-                          "extrapolation": ex})
+    for row in error_series(results, LEVELS, SERIES_FIGURES):
+        ex = row["extrapolation"]
+        table.append(row | {"order": ex.order, "estimate": ex.estimate, "bar": ex.error,
+                            "extrapolated": math.isfinite(ex.estimate), "monotone": ex.monotone})
     return {"rows": table}
 
 
@@ -199,12 +193,7 @@ def series_report(result: dict, runs: dict[float, dict]) -> str:
                         for m in meshes), "",
              f"| Q / (mu P) | figure | {head} | order | Richardson error |",
              "|---|---|" + "---|" * len(meshes) + "---|---|"]
-    for r in result["rows"]:
-        errs = " | ".join(f"{100 * e:+.2f}%" for _, e in r["errors"])
-        order = f"{r['order']:.2f}" if math.isfinite(r["order"]) else "-"
-        lines.append(f"| {r['x']:.2f} | {r['figure']} | {errs} | {order} | "
-                     f"{r['extrapolation'].error_text()} |")
-    return "\n".join(lines)
+    return "\n".join(lines + error_series_lines(result["rows"]))
 
 
 def mindlin(mesh: float, path, run: bool, parts: list[str]) -> dict:

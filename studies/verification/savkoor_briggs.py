@@ -73,7 +73,7 @@ import numpy as np
 
 from ngrve import reference
 from ngrve.config import load_config
-from ngrve.estimate import richardson
+from ngrve.estimate import error_series, error_series_lines, richardson
 from ngrve.io.results import open_history
 from ngrve.simulate import simulate
 
@@ -197,16 +197,9 @@ SERIES_FIGURES = (("shrinkage", "expected_shrinkage", "a(T) / a(0)"),
 
 def series(results: dict[float, dict]) -> list[dict]:
     """Per T level and figure: its error at each mesh, the observed order and the Richardson
-    estimate with its bar; and the same for the largest tangential force."""
-    table = []
-    for x in LEVELS:
-        rows = {m: next((r for r in res["rows"] if r["x"] == x), None) for m, res in results.items()}
-        if any(r is None for r in rows.values()):
-            continue
-        for key, exact_key, label in SERIES_FIGURES:
-            errors = [(m, rows[m][key] / rows[m][exact_key] - 1) for m in sorted(rows)]
-            table.append({"x": f"{x:.2f}", "figure": label, "errors": errors,
-                          "extrapolation": richardson(errors)})
+    estimate with its bar (:func:`ngrve.estimate.error_series`); and the same for the largest
+    tangential force."""
+    table = error_series(results, LEVELS, SERIES_FIGURES)
     errors = [(m, results[m]["peak_error"]) for m in sorted(results)]
     table.append({"x": "peak", "figure": "largest T against T_c", "errors": errors,
                   "extrapolation": richardson(errors)})
@@ -221,12 +214,7 @@ def series_report(table: list[dict], runs: dict[float, dict]) -> str:
              ", ".join(f"{m:g}: {runs[m]['dofs']} DOFs, {runs[m]['wall']:.0f} s" for m in meshes),
              "", f"| T / T_c | figure | {head} | order | Richardson error |",
              "|---|---|" + "---|" * len(meshes) + "---|---|"]
-    for row in table:
-        ex = row["extrapolation"]
-        errs = " | ".join(f"{100 * e:+.2f}%" for _, e in row["errors"])
-        order = f"{ex.order:.2f}" if math.isfinite(ex.order) else "-"
-        lines.append(f"| {row['x']} | {row['figure']} | {errs} | {order} | {ex.error_text()} |")
-    return "\n".join(lines)
+    return "\n".join(lines + error_series_lines(table))
 
 
 def plot(results: dict[str, dict], path: pathlib.Path) -> None:
