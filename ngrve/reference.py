@@ -26,6 +26,21 @@
       delta = 3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]
   (Johnson, Contact Mechanics, 1985, eqs. 7.39 and 7.42), so at small Q the contact's tangential
   stiffness is Mindlin's 8 G a / (2 - nu)
+- Coulomb's partial slip without Mindlin's simplification: Mindlin's tractions are parallel to Q,
+  which is exact for nu = 0 only; for nu > 0 they make the slip in the annulus turn off the
+  x axis (Cerruti's u_y = Q nu x y / (2 pi G rho^3)), against Coulomb's law (traction opposite
+  to the slip increment). :func:`coulomb_partial_slip` solves the tangential problem exactly
+  (the Hertz pressure given, normal and tangential uncoupled as for nu = 1/2) on the half-space:
+  uniform tractions q on an n x n grid of square cells over the contact (FFT convolution with
+  Cerruti's surface displacements integrated over a cell, in closed form), and per step of the
+  rigid displacement delta the incremental problem
+      min_q  1/2 q . K q - q . (delta e_x + s_prev)   subject to |q| <= mu p in every cell
+  (s_prev the slip of earlier steps; its optimality conditions are stick, K q - s_prev = delta e_x
+  where |q| < mu p, and a slip increment opposite to q where |q| = mu p), by accelerated
+  projected gradients. For nu = 0 it reproduces Mindlin (to first order in the cell size:
+  c / a +0.2..+0.7% at n = 64, +0.07..+0.47% at n = 128, the displacement to 0.006%); for
+  nu = 1/2 its stick area is Mindlin's to 0.1% up to Q = 0.75 mu P and 1% below it at 0.9 mu P
+  (n = 128, less the grid's error at nu = 0), tabulated in :data:`COULOMB_STICK_RADIUS`
 - Savkoor and Briggs (Proc. R. Soc. Lond. A 356, 1977, 103), the adhesive (JKR) sphere loaded
   sideways while its contact is bonded: the tangential load T adds the mode-II energy release
   rate of the bonded circle, G_II = T^2 (2 - nu) / (32 pi G a^3) (the stored energy of Mindlin's
@@ -65,13 +80,22 @@ from .lengths import cohesive_zone_length
 __all__ = ["cohesive_zone_length", "dmt_pull_off", "hertz_force", "hertz_indentation", "hertz_radius",
            "jkr_pull_off", "jkr_zero_load_radius", "kendall_pull_off", "maugis_dugdale_pull_off",
            "maugis_parameter", "strength_limit", "BILINEAR_FLAT_PUNCH", "dugdale_flat_punch_ratio",
-           "mindlin_stick_radius", "mindlin_displacement", "sliding_block_stiffness",
+           "mindlin_stick_radius", "mindlin_displacement", "coulomb_partial_slip",
+           "COULOMB_STICK_RADIUS", "sliding_block_stiffness",
            "savkoor_briggs_radius", "savkoor_briggs_critical_shear", "savkoor_briggs_shear",
            "savkoor_briggs_mixed_shear", "savkoor_briggs_mixed_branch"]
 
 # F / F_Kendall of the rigid flat punch with the bilinear law at a / l (SPEC "Analytic anchors")
 BILINEAR_FLAT_PUNCH = {0.25: 0.301, 0.5: 0.410, 1.0: 0.540, 2.0: 0.675, 4.0: 0.793, 8.0: 0.880,
                        16.0: 0.935}
+
+
+# c / a, the radius of the stick area of Coulomb's partial slip for nu = 1/2, at Q / (mu P), and its
+# bar: coulomb_partial_slip(levels, 0.5, cells=128, steps=38) (2026-12-24, 18 min); the bar is
+# the same grid's error at nu = 0 against Mindlin's exact (1 - Q / (mu P))^(1/3), +0.08 / +0.09 /
+# +0.07 / +0.47% (the grid's stick area is too large there: a one-sided bar)
+COULOMB_STICK_RADIUS = {0.25: (0.90940, 0.00073), 0.5: (0.79416, 0.00071), 0.75: (0.62943, 0.00044),
+                        0.9: (0.46140, 0.00218)}
 
 
 def hertz_force(E_star: float, R: float, d: float) -> float:
@@ -167,6 +191,98 @@ def mindlin_displacement(G: float, nu: float, a: float, Q: float, mu: float, P: 
     3 mu P (2 - nu) / (16 G a) [1 - (1 - Q / (mu P))^(2/3)]."""
     x = _slip_share(Q, mu, P)
     return 3 * mu * P * (2 - nu) / (16 * G * a) * (1 - (1 - x) ** (2 / 3))
+
+
+def _cell_integrals(x1, x2, y1, y2):
+    """Integrals of 1 / rho, x^2 / rho^3, y^2 / rho^3 and x y / rho^3 over [x1, x2] x [y1, y2]
+    (rho = |(x, y)|; arrays, the rectangle not containing the origin on its corners)."""
+    import numpy as np
+
+    def primitives(x, y):
+        r = np.hypot(x, y)
+        lx, ly = np.log(x + r), np.log(y + r)
+        return x * ly + y * lx, y * lx, x * ly, -r
+
+    corners = [(primitives(x2, y2), 1), (primitives(x1, y2), -1), (primitives(x2, y1), -1),
+               (primitives(x1, y1), 1)]
+    return [sum(sign * f[k] for f, sign in corners) for k in range(4)]
+
+
+def coulomb_partial_slip(levels, nu: float = 0.5, cells: int = 64, steps: int = 18,
+                         tolerance: float = 1e-9) -> list[dict]:
+    """Coulomb's partial slip of the Hertz contact on a half-space (module docstring), at the
+    loads Q / (mu P) in ``levels`` (each in (0, 1), interpolated between the ``steps`` equal
+    steps of x up to 0.95 that the loading takes, delta from Mindlin's delta(x), the measured Q
+    of each): per level the stick share of the contact area (c / a)^2, the area's radius c / a,
+    the stick zone's half-widths along and across the load (c_x / a, c_y / a; to the outer edge of
+    the last stick cell) and delta 16 G a / (3 mu P (2 - nu)); ``cells`` across the contact."""
+    import numpy as np
+
+    xs = [float(x) for x in levels]
+    if not all(0 < x < 0.95 for x in xs):
+        raise ValueError(f"levels: Q / (mu P) must be in (0, 0.95), got {levels!r}")
+    if cells < 8 or not 0 <= nu <= 0.5:
+        raise ValueError(f"cells {cells!r} must be >= 8 and nu {nu!r} in [0, 0.5]")
+    n, h = cells, 2.0 / cells  # a = 1, G = 1, mu p0 = 1
+    centres = (np.arange(n) + 0.5) * h - 1.0
+    X, Y = np.meshgrid(centres, centres, indexing="ij")
+    inside = X**2 + Y**2 < 1.0
+    bound = np.where(inside, np.sqrt(np.clip(1.0 - X**2 - Y**2, 0.0, None)), 0.0)
+    m = 2 * n
+    offsets = np.arange(m)
+    offsets = np.where(offsets < n, offsets, offsets - m) * h
+    DX, DY = np.meshgrid(offsets, offsets, indexing="ij")
+    i1, ixx, iyy, ixy = _cell_integrals(DX - h / 2, DX + h / 2, DY - h / 2, DY + h / 2)
+    c = 1 / (2 * math.pi)
+    kxx, kyy, kxy = (np.fft.rfft2(k) for k in (c * ((1 - nu) * i1 + nu * ixx),
+                                                 c * ((1 - nu) * i1 + nu * iyy), c * nu * ixy))
+
+    def displacement(q):  # u = K q at the cell centres, inside the contact
+        fx, fy = np.fft.rfft2(q[0], s=(m, m)), np.fft.rfft2(q[1], s=(m, m))
+        return np.array([np.fft.irfft2(kxx * fx + kxy * fy, s=(m, m))[:n, :n],
+                         np.fft.irfft2(kxy * fx + kyy * fy, s=(m, m))[:n, :n]]) * inside
+
+    def clamp(q):  # the projection onto |q| <= mu p
+        r = np.hypot(q[0], q[1])
+        return q * np.where(r > bound, bound / np.maximum(r, 1e-300), 1.0)
+
+    v = np.ones((2, n, n)) * inside  # K's largest eigenvalue by power iteration
+    for _ in range(40):
+        w = displacement(v)
+        lipschitz = 1.02 * math.sqrt((w**2).sum() / (v**2).sum())
+        v = w / np.abs(w).max()
+    P = 2 * math.pi / 3  # mu P of the continuous Hertz pressure; the grid's below
+    q = np.zeros((2, n, n))
+    slip = np.zeros((2, n, n))
+    rows = [dict(x=0.0, share=1.0, cx=1.0, cy=1.0, delta=0.0)]
+    for k in range(1, steps + 1):
+        x = 0.95 * k / steps
+        delta = 3 * P * (2 - nu) / 16 * (1 - (1 - x) ** (2 / 3))
+        target = slip + np.array([delta, 0.0])[:, None, None] * inside
+        y, t = q.copy(), 1.0
+        for _ in range(200000):
+            q_new = clamp(y - (displacement(y) - target) / lipschitz)
+            change = np.abs(q_new - q).max()
+            t_new = (1 + math.sqrt(1 + 4 * t * t)) / 2
+            y = q_new + (t - 1) / t_new * (q_new - q)
+            q, t = q_new, t_new
+            if change < tolerance:
+                break
+        increment = displacement(q) - target
+        stick = inside & (np.hypot(q[0], q[1]) < bound * (1 - 1e-6))
+        on_x, on_y = stick & (np.abs(Y) < h), stick & (np.abs(X) < h)
+        rows.append(dict(x=q[0].sum() / bound.sum(), share=stick.sum() / inside.sum(), delta=delta,
+                         cx=np.abs(X[on_x]).max() + h / 2 if on_x.any() else 0.0,
+                         cy=np.abs(Y[on_y]).max() + h / 2 if on_y.any() else 0.0))
+        slip += increment * ~stick
+    scale = 3 * P * (2 - nu) / 16
+    loads = [r["x"] for r in rows]
+    out = []
+    for x in xs:
+        row = {key: float(np.interp(x, loads, [r[key] for r in rows])) for key in ("share", "cx", "cy", "delta")}
+        out.append({"level": x, "stick_share": row["share"], "stick_radius": math.sqrt(row["share"]),
+                    "stick_x": row["cx"], "stick_y": row["cy"], "displacement": row["delta"] / scale})
+    return out
 
 
 def sliding_block_stiffness(area: float, thickness: float, G: float, stick_stiffness: float) -> float:

@@ -49,6 +49,60 @@ def test_cattaneo_mindlin_limits():
     assert math.isclose(mindlin_stick_radius(a, 0.0, mu, P), a)
 
 
+LEVELS = (0.25, 0.5, 0.75, 0.9)
+
+
+def _coulomb_errors(nu: float, cells: int):
+    rows = reference.coulomb_partial_slip(LEVELS, nu, cells)
+    radius = [r["stick_radius"] / (1 - r["level"]) ** (1 / 3) - 1 for r in rows]
+    displacement = [r["displacement"] / (1 - (1 - r["level"]) ** (2 / 3)) - 1 for r in rows]
+    return radius, displacement
+
+
+def test_coulomb_partial_slip_is_mindlin_for_nu_zero_and_nearly_for_nu_half():
+    """nu = 0, where Mindlin's solution is exact: the half-space solver's stick radius within
+    2.5% of (1 - Q / (mu P))^(1/3) on 32 cells across the contact (measured +0.1..+0.9%), its
+    displacement within 0.3% of Mindlin's (measured -0.1..+0.1%). nu = 1/2, where Mindlin's
+    parallel tractions are not Coulomb's: the same to 2.5% and 0.5% (measured +0.1..+1.0%,
+    -0.3..-0.1%),
+    so Mindlin's formulas are the right reference for the incompressible half probe."""
+    for nu, delta_tol in ((0.0, 3e-3), (0.5, 5e-3)):
+        radius, displacement = _coulomb_errors(nu, 32)
+        assert max(abs(e) for e in radius) < 0.025, (nu, radius)
+        assert max(abs(e) for e in displacement) < delta_tol, (nu, displacement)
+    with pytest.raises(ValueError, match="levels"):
+        reference.coulomb_partial_slip([0.97])
+    with pytest.raises(ValueError, match="cells"):
+        reference.coulomb_partial_slip([0.5], cells=4)
+
+
+@pytest.mark.slow
+def test_coulomb_partial_slip_converges_to_mindlin_for_nu_zero():
+    """Refining 32 -> 64 cells, nu = 0: the largest error of the stick radius against Mindlin
+    over the four levels falls (measured 0.93% -> 0.71%; a cell-by-cell stick area, so not at
+    every level), to below 1%, and the displacement's to below 0.1% (measured 0.10% -> 0.06%)."""
+    coarse, coarse_d = _coulomb_errors(0.0, 32)
+    fine, fine_d = _coulomb_errors(0.0, 64)
+    assert max(map(abs, fine)) < max(map(abs, coarse)), (coarse, fine)
+    assert max(map(abs, fine)) < 0.01 and max(map(abs, fine_d)) < 1e-3, (fine, fine_d)
+
+
+@pytest.mark.slow
+def test_coulomb_stick_radius_table_is_the_solver_s():
+    """COULOMB_STICK_RADIUS is what coulomb_partial_slip gives for nu = 1/2 on 128 cells
+    (to 5e-5, its five digits; about 2 min alone), within its bar of Mindlin's radius up to
+    Q = 0.75 mu P and below Mindlin's at 0.9 mu P by more than its bar."""
+    rows = reference.coulomb_partial_slip(LEVELS, 0.5, 128, steps=38)
+    for row in rows:
+        value, bar = reference.COULOMB_STICK_RADIUS[row["level"]]
+        assert row["stick_radius"] == pytest.approx(value, abs=5e-5)
+        mindlin = (1 - row["level"]) ** (1 / 3)
+        if row["level"] < 0.8:
+            assert abs(value - mindlin) < 2 * bar
+        else:
+            assert mindlin - value > bar
+
+
 def test_savkoor_briggs_is_the_fracture_criterion_with_mindlins_bonded_energy():
     """At the returned radius a the mode-I energy release rate of JKR, (P1 - P)^2 / (8 pi E* a^3)
     (P1 = 4 E* a^3 / (3 R)), plus the mode-II one of the bonded circle, taken here by a central
