@@ -130,9 +130,14 @@ class Extrapolation:
 
     def error_text(self) -> str:
         """For a family of relative errors: the estimate and its bar in percent ("+1.23% +-
-        0.45%"), or why there is none ("order below 1", "not monotone")."""
+        0.45%"), or why there is none ("order below 1"; "differences grow": one sign, the last the
+        larger, so not yet asymptotic; "not monotone": the differences change sign)."""
         if math.isfinite(self.estimate):
             return f"{100 * self.estimate:+.2f}% +- {100 * self.error:.2f}%"
+        if self.monotone is False and len(self.levels) == 3:
+            (_, f1), (_, f2), (_, f3) = self.levels
+            if (f1 - f2) * (f2 - f3) > 0:
+                return "differences grow"
         return "order below 1" if self.monotone else "not monotone"
 
 

@@ -37,6 +37,7 @@ def test_no_estimate_below_the_order_or_without_monotone_convergence():
         e = richardson(list(zip((1, 2, 4), forces)))
         assert e.monotone is False and math.isnan(e.order) and math.isnan(e.estimate)
         assert e.reference == forces[-1] and e.error == pytest.approx(abs(forces[-1] - forces[-2]))
+        assert e.error_text() == ("not monotone" if forces[1] == 0.18 else "differences grow")
 
 
 def test_fewer_than_three_levels_of_one_ratio():
