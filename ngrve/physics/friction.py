@@ -34,6 +34,10 @@ starts where the tangent is continuous); the slip increment |v| - c2 adds to the
 slip and tau_y times it to the frictional dissipation (N/mm); then p_n and n are
 those of the accepted state, and a point out of contact (p_n = 0) gets its anchor at its
 current position (it carries no tangential traction, and starts sticking where it touches).
+A point that touched down during the step (no bound in it: it moved freely) counts as slipping
+in that step, not sticking: in gross sliding the contact's leading edge touches down every
+step, and counted as sticking those points kept up to 1% of the contact "sticking" after the
+stick zone had gone (the periodic tread: every sticking point after the onset was one).
 
 Stick tolerance: the elastic slip of a sticking point is at most c2 = (1 + beta) mu p_n / eps_t,
 with the default eps_t = K_c (1 + beta) mu times the penalty penetration p_n / K_c (of order
@@ -94,8 +98,8 @@ def slip_limit(bound, stiffness: float):
 class FrictionState:
     """Friction figures of the last accepted state (areas mm^2, energy N mm, of the cell)."""
 
-    stick_area: float        # in contact, not slipping in the last step
-    slip_area: float         # in contact, slipping
+    stick_area: float        # in contact, not slipping in the last step (nor touching down)
+    slip_area: float         # in contact, slipping or touching down in the last step
     dissipated_energy: float  # int tau_y dslip dA since first contact
 
 
@@ -164,7 +168,7 @@ class CoulombFriction:
             anchor.vec.FV().NumPy()[:] += excess * di
         self.slip.vec.FV().NumPy()[:] += excess
         self.dissipated.vec.FV().NumPy()[:] += bound * excess
-        self._renew(slipped & (bound > 0))
+        self._renew(slipped | (bound <= 0))
 
     def fields(self) -> dict[str, ng.GridFunction]:
         """The history by checkpoint name."""
