@@ -630,14 +630,14 @@ def test_friction_mesh_series_extrapolates_the_error():
         for x in friction.LEVELS:
             exact_radius, exact_slip = (1 - x) ** (1 / 3), 0.01 / m  # the slip's reference per mesh
             rows.append({"x": x, "stick_radius": exact_radius * (1 - 0.05 * (0.5 / m) ** 2),
-                         "expected_radius": exact_radius,
+                         "expected_radius": exact_radius, "coulomb_radius": exact_radius,
                          "slip_part": exact_slip * (1 + 0.01 * (-1) ** round(2 * m)),
                          "expected_slip": exact_slip})
         runs[m] = {"rows": rows, "dofs": 1, "a": 0.57, "wall": 1.0}
     table = friction.series(runs)["rows"]
     radius = [r for r in table if r["figure"].startswith("stick radius")]
     slip = [r for r in table if r["figure"].startswith("slip part")]
-    assert len(radius) == len(slip) == len(friction.LEVELS)
+    assert len(radius) == 2 * len(slip) == 2 * len(friction.LEVELS)  # against Mindlin and Coulomb
     for r in radius:
         assert r["extrapolated"] and r["order"] == pytest.approx(2.0, abs=2e-3)
         assert abs(r["estimate"]) < 1e-4 and r["errors"][-1][1] == pytest.approx(-0.0125, rel=1e-9)

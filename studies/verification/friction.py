@@ -28,11 +28,15 @@ Compared, at Q / (mu P) = 0.25, 0.5, 0.75, 0.9 (interpolated between steps):
   contact sticks throughout: t = (C_b + (2 - nu) / (8 G a)) Q), so the comparison is of the
   partial-slip part, t - C_b Q, against delta(Q).
 
-The stick radius c / a = sqrt(stick share) is compared with (1 - Q / (mu P))^(1/3) too.
+The stick radius c / a = sqrt(stick share) is compared with (1 - Q / (mu P))^(1/3) too, and
+with Coulomb's exact partial slip for nu = 1/2 (:data:`ngrve.reference.COULOMB_STICK_RADIUS`,
+the half-space solution without Mindlin's tractions parallel to Q), which it should meet.
 
-``--mesh-series 0.5,0.707,1``: the same case at each mesh (elements per 0.07 mm in the contact
-zone; histories studies/out/cattaneo_mindlin-N.h5, a finished one is read, not run again): each
-figure's error against Cattaneo-Mindlin at each Q level and mesh, its observed order and, where
+``--mesh-series 0.7071,1,1.414``: the same case at each mesh (elements per 0.07 mm in the
+contact zone, a / 5.7, a / 8, a / 11.3; 15.8k, 24.8k, 37.2k DOFs; histories
+studies/out/cattaneo_mindlin-N.h5 with a snapshot per step, about 1 GB at 1.414; a finished one
+is read, not run again): each figure's error against Cattaneo-Mindlin (and the stick radius's
+against Coulomb) at each Q level and mesh, its observed order and, where
 the three finest levels are monotone at one ratio, the Richardson estimate of the error
 (:func:`ngrve.estimate.richardson`, error bar the last difference).
 
@@ -110,7 +114,7 @@ def config_keys(preload: float, mesh: float, travel: float) -> list[str]:
             f"cohesive.friction={MU}", f"loading.preload={preload}",
             f"loading.shear_travel={travel}", "mesh.fidelity=custom",
             f"mesh.elements_per_radius={mesh}", f"mesh.contact_radius={1.3 * a:.4g}",
-            "loading.max_step=0.004", "solver.linear=direct", "output.snapshot_every=0"]
+            "loading.max_step=0.004", "solver.linear=direct", "output.snapshot_every=1"]
 
 
 def compare(h) -> dict:
@@ -140,10 +144,13 @@ def compare(h) -> dict:
         expected_share = (reference.mindlin_stick_radius(a, x * MU * P, MU, P) / a) ** 2
         slip_part = travel - compliance * x * MU * P
         expected_slip = reference.mindlin_displacement(G, nu, a, x * MU * P, MU, P)
+        coulomb = reference.COULOMB_STICK_RADIUS[x][0]
         rows.append({"x": x, "stick_share": share, "expected_share": expected_share,
                      "share_error": share / expected_share - 1,
                      "stick_radius": math.sqrt(share), "expected_radius": math.sqrt(expected_share),
-                     "radius_error": math.sqrt(share / expected_share) - 1, "slip_part": slip_part,
+                     "radius_error": math.sqrt(share / expected_share) - 1,
+                     "coulomb_radius": coulomb, "coulomb_error": math.sqrt(share) / coulomb - 1,
+                     "slip_part": slip_part,
                      "expected_slip": expected_slip, "slip_error": slip_part / expected_slip - 1})
     hertz_a = reference.hertz_radius(5.0, reference.hertz_indentation(h.config.E_star, 5.0, P))
     return {"P": P, "a": a, "hertz_a": hertz_a, "compliance": compliance, "rows": rows,
@@ -157,17 +164,20 @@ def report(result: dict, keys: list[str]) -> str:
              f"{result['hertz_a']:.4g}), body compliance C_b = {result['compliance']:.4g} mm/N, "
              f"{result['dofs']} DOFs, {result['wall']:.0f} s", "",
              "| Q / (mu P) | stick share | Cattaneo-Mindlin | error | stick radius c / a | "
-             "Cattaneo-Mindlin | error | slip part of travel mm | Cattaneo-Mindlin | error |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "Cattaneo-Mindlin | error | Coulomb, nu = 1/2 | error | slip part of travel mm | "
+             "Cattaneo-Mindlin | error |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         lines.append(f"| {r['x']:.2f} | {r['stick_share']:.4f} | {r['expected_share']:.4f} | "
                      f"{100 * r['share_error']:+.1f}% | {r['stick_radius']:.4f} | "
                      f"{r['expected_radius']:.4f} | {100 * r['radius_error']:+.1f}% | "
+                     f"{r['coulomb_radius']:.4f} | {100 * r['coulomb_error']:+.1f}% | "
                      f"{r['slip_part']:.5f} | {r['expected_slip']:.5f} | {100 * r['slip_error']:+.1f}% |")
     return "\n".join(lines)
 
 
 SERIES_FIGURES = (("stick_radius", "expected_radius", "stick radius c / a"),
+                  ("stick_radius", "coulomb_radius", "stick radius against Coulomb, nu = 1/2"),
                   ("slip_part", "expected_slip", "slip part of travel (mm)"))
 
 
