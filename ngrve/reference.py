@@ -257,7 +257,7 @@ def coulomb_partial_slip(levels, nu: float = 0.5, cells: int = 64, steps: int = 
     rows = [dict(x=0.0, share=1.0, cx=1.0, cy=1.0, delta=0.0)]
     for k in range(1, steps + 1):
         x = 0.95 * k / steps
-        delta = 3 * P * (2 - nu) / 16 * (1 - (1 - x) ** (2 / 3))
+        delta = mindlin_displacement(1.0, nu, 1.0, x * P, 1.0, P)
         target = slip + np.array([delta, 0.0])[:, None, None] * inside
         y, t = q.copy(), 1.0
         for _ in range(200000):
@@ -275,7 +275,7 @@ def coulomb_partial_slip(levels, nu: float = 0.5, cells: int = 64, steps: int = 
                          cx=np.abs(X[on_x]).max() + h / 2 if on_x.any() else 0.0,
                          cy=np.abs(Y[on_y]).max() + h / 2 if on_y.any() else 0.0))
         slip += increment * ~stick
-    scale = 3 * P * (2 - nu) / 16
+    scale = mindlin_displacement(1.0, nu, 1.0, P, 1.0, P)  # delta at gross sliding
     loads = [r["x"] for r in rows]
     out = []
     for x in xs:
