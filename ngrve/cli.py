@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 
 from ._version import __version__
 from .errors import ConfigError, NgrveError
+from .runtime import mpi_rank, mpi_ranks
 
 EXIT_BAD_INPUT = 2
 
@@ -235,7 +237,7 @@ def _error_estimate_rows(sim, out) -> list[tuple[str, str]]:
     finally:
         if progress:
             progress.close()
-    if sim.output:
+    if sim.output and mpi_rank() == 0:
         add_summary(sim.output, est.summary())
     ended = "" if est.coarse_completed else "  (the coarse run did not separate)"
     return [("coarse pull-off", f"{est.coarse_pull_off_force:.6g} N  ({est.changed} halved){ended}"),
@@ -427,24 +429,39 @@ class _Bar:
 def _progress_bar(out):
     """tqdm-like single-line progress on interactive terminals; quiet in CI logs and pipes."""
     stream = sys.stderr
-    return _Bar(stream) if stream.isatty() else None
+    return _Bar(stream) if stream.isatty() and mpi_rank() == 0 else None
 
 
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
-                        format="%(levelname)s %(name)s: %(message)s")
+    level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
+    if mpi_rank() != 0:  # the other MPI ranks log errors only (rank 0 speaks for the run)
+        level = max(level, logging.ERROR)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    # over MPI ranks (ngrve.parallel) rank 0 alone prints
+    errors = sys.stderr if mpi_rank() == 0 else open(os.devnull, "w")
     try:
         commands = {"config": cmd_config, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep,
                     "info": cmd_info, "plot": cmd_plot, "export": cmd_export, "upscale": cmd_upscale,
                     "design": cmd_design}
-        return commands[args.command](args, sys.stdout)  # the stream of now, not of import time
+        out = sys.stdout  # the stream of now, not of import time
+        if mpi_ranks() > 1:
+            from . import parallel
+
+            world = parallel.world()  # a one-line error where mpi4py is missing
+            if args.command != "run":
+                raise NgrveError(f"started as one of {world.size} MPI ranks: of the commands only "
+                                 f"`ngrve run` is distributed over ranks; run `ngrve {args.command}` "
+                                 "as one process")
+            if not world.root:
+                out = open(os.devnull, "w")
+        return commands[args.command](args, out)
     except ConfigError as exc:
-        print(f"ngrve: error: {exc}", file=sys.stderr)
+        print(f"ngrve: error: {exc}", file=errors)
         return EXIT_BAD_INPUT
     except NgrveError as exc:
-        print(f"ngrve: error: {exc}", file=sys.stderr)
+        print(f"ngrve: error: {exc}", file=errors)
         return 1
     except KeyboardInterrupt:
         print("ngrve: interrupted", file=sys.stderr)

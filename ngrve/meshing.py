@@ -25,7 +25,7 @@ from geometry.names import AXIS, GRIP, INTERFACE_CONTACT, LATTICE_INTERFACE, PRO
 from geometry.probe import PillarRings, ProbeGeometry, probe
 from geometry.stats import MeshStatistics, mesh_statistics, pillared_statistics
 
-from . import sizing
+from . import parallel, sizing
 from .config import Config
 from .errors import ConfigError
 
@@ -41,6 +41,14 @@ class MeshedModel:
     statistics: MeshStatistics
     rim_size: float       # mm, requested element size at the rim / in the contact zone
     build_seconds: float  # wall time of geometry + meshing + curving
+    # distributed over MPI ranks (:mod:`ngrve.parallel`): ``mesh`` is this rank's part, ``whole``
+    # the undistributed mesh on rank 0 (None elsewhere); on one process ``whole`` is None
+    whole: ng.Mesh | None = None
+
+    @property
+    def serial_mesh(self) -> ng.Mesh | None:
+        """The whole mesh where this process has it: ``mesh`` on one process, ``whole`` on rank 0."""
+        return self.whole if self.whole is not None else (None if parallel.world().distributed else self.mesh)
 
 
 def probe_rings(config: Config, h: float, rho: float) -> PillarRings:
@@ -100,12 +108,46 @@ def build_mesh(config: Config, curve_order: int | None = None) -> MeshedModel:
     """Build and mesh the geometry of ``config``; curve the mesh to the displacement order
     (``mesh.build = "wedge_images"``: straight elements, see :mod:`geometry.images`)."""
     start = time.perf_counter()
+    world = parallel.world()
+    if world.distributed:
+        return _distributed_mesh(config, curve_order, start)
     if config.mesh.build == "wedge_images":
         geometry, mesh = _wedge_images(config)
     else:
         geometry = build_geometry(config)
         mesh = ng.Mesh(geometry.generate_mesh())
         mesh.Curve(curve_order or config.mesh.order)
+    return _model(config, geometry, mesh, start)
+
+
+def _distributed_mesh(config: Config, curve_order: int | None, start: float) -> MeshedModel:
+    """This rank's part of the mesh of ``config`` (:mod:`ngrve.parallel`): rank 0 meshes the
+    whole (and keeps it, curved, as ``MeshedModel.whole`` for the statistics and the history
+    file) and distributes it; every rank curves its part with the geometry it built itself."""
+    world = parallel.world()
+    if config.mesh.build == "wedge_images":
+        raise ConfigError("mesh.build", f"'wedge_images' is not distributed over MPI ranks "
+                          f"({world.size} here; allowed: netgen)")
+    whole = None
+    geometry = build_geometry(config)
+    occ = geometry.occ_geometry()
+    order = curve_order or config.mesh.order
+    if world.root:
+        netgen_mesh = occ.GenerateMesh(maxh=geometry.max_size, grading=geometry.grading)
+        whole = ng.Mesh(netgen_mesh.Copy())
+        whole.Curve(order)
+        part = parallel.distribute(netgen_mesh)
+    else:
+        part = parallel.distribute(None, occ)
+    mesh = ng.Mesh(part)
+    mesh.Curve(order)
+    model = _model(config, geometry, whole, start) if world.root else None
+    statistics = world.bcast(model.statistics if model is not None else None)
+    rim_size = world.bcast(model.rim_size if model is not None else None)
+    return MeshedModel(geometry, mesh, statistics, rim_size, time.perf_counter() - start, whole)
+
+
+def _model(config: Config, geometry, mesh, start: float) -> MeshedModel:
     seconds = time.perf_counter() - start
     h = sizing.rim_size(config)
     band = sizing.rim_band(config)

@@ -12,9 +12,9 @@ of CPUs a process may use (:func:`cores`) is the smallest of
   v1), rounded up: a container limited to 1.5 CPUs gets 2 threads.
 
 A process started by an MPI launcher (``mpirun -np N``, ``mpiexec``, ``srun --mpi``) as one of
-N > 1 ranks (:func:`mpi_ranks`, read from the launcher's environment) is refused by
-:func:`refuse_mpi` before any work: ngrve does not yet distribute one run over ranks, so each
-rank would run the whole problem and all would write the same history file.
+N > 1 ranks (:func:`mpi_ranks`, :func:`mpi_rank`, read from the launcher's environment, so that
+nothing imports mpi4py outside a launcher) runs its share of one distributed run
+(:mod:`ngrve.parallel`); each rank should then get cores / N threads.
 
 ``solver.threads = 0`` means that number; :func:`task_manager` sets NGSolve's threads to it and
 limits the BLAS and MKL (pardiso) thread pools already loaded into the process to the same.
@@ -126,14 +126,15 @@ def mpi_ranks(environ=None) -> int:
     return max([s for s in sizes if s] or [1])
 
 
-def refuse_mpi(environ=None) -> None:
-    """NgrveError (one line) where this process is one of several MPI ranks (module docstring)."""
-    from .errors import NgrveError
+# the rank of this process, as the launchers hand it (MPICH / Intel MPI, Open MPI, MVAPICH, PMIx)
+MPI_RANK_VARIABLES = ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "MV2_COMM_WORLD_RANK", "PMIX_RANK")
 
-    n = mpi_ranks(environ)
-    if n > 1:
-        raise NgrveError(f"started as one of {n} MPI ranks: one ngrve run does not yet distribute "
-                         "over MPI ranks (each rank would run the whole problem and write the same "
-                         "history); run one process (solver.threads for its cores), or many runs "
-                         "with `ngrve sweep --workers N`")
 
+def mpi_rank(environ=None) -> int:
+    """The rank of this process among its launcher's ranks (0 outside a launcher)."""
+    environ = os.environ if environ is None else environ
+    for name in MPI_RANK_VARIABLES:
+        value = environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 0

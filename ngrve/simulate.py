@@ -29,7 +29,8 @@ from .meshing import MeshedModel, build_mesh
 from .physics.adhesion import AdhesionProblem
 from .physics.tissue import TissueProbe
 from .solve.protocol import Protocol, ProtocolState, RunResult, StepRecord
-from .runtime import refuse_mpi, task_manager
+from . import parallel
+from .runtime import task_manager
 
 log = logging.getLogger(__name__)
 
@@ -185,22 +186,27 @@ class _Snapshots:
         elif self.peak is not None and self.peak[0] > self.peak_written:
             self._write_peak()
         if labels:
-            self.writer.snapshot(rec.step, labels, arrays, state)
+            self._write(rec.step, labels, arrays, state)
         self.last_step = rec.step
         self.last_state = state
         return arrays
 
     def _write_peak(self) -> None:
         step, arrays, state = self.peak
-        self.writer.snapshot(step, ["peak"], arrays, state, exclusive=True)
+        self._write(step, ["peak"], arrays, state, exclusive=True)
         self.peak_written = step
+
+    def _write(self, step, labels, arrays, state, exclusive=False) -> None:
+        """Write one snapshot: the ranks' arrays gathered to rank 0, which writes them."""
+        arrays = parallel.world().gather_arrays(arrays)
+        if self.writer is not None:
+            self.writer.snapshot(step, labels, arrays, state, exclusive=exclusive)
 
     def finish(self) -> None:
         if self.peak is not None and self.peak[0] > self.peak_written:
             self._write_peak()
         if self.last_step >= 0:
-            self.writer.snapshot(self.last_step, ["last"], self.checkpoint(),
-                                 self.last_state, exclusive=True)
+            self._write(self.last_step, ["last"], self.checkpoint(), self.last_state, exclusive=True)
 
 
 def simulate(config: Config, output: str | None = None,
@@ -230,7 +236,12 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
         log.info("no snapshot in %s: starting again", part)
         return _run(h.config, final, callback, command_line)
     info = h.snapshots[-1]
-    arrays = h.snapshot(info.step)
+    world = parallel.world()
+
+    def snapshot(step):  # over MPI ranks: read by rank 0, each rank given its part
+        return world.scatter_arrays(h.snapshot(step) if world.root else None)
+
+    arrays = snapshot(info.step)
     state = ProtocolState(**json.loads(info.state))
     rows = info.step + 1
     records = [StepRecord(**{k: _decode(h.history[k][i]) for k in StepRecord.__annotations__
@@ -243,13 +254,17 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
         return next((s.step for s in h.snapshots if label in s.labels and s.step <= info.step), None)
 
     preload_step, peak_step = earlier("max_compression"), earlier("peak")
-    preload_arrays = h.snapshot(preload_step) if preload_step is not None else None
-    peak_arrays = h.snapshot(peak_step) if peak_step is not None and state.peak_f > 0 else None
+    preload_arrays = snapshot(preload_step) if preload_step is not None else None
+    peak_arrays = snapshot(peak_step) if peak_step is not None and state.peak_f > 0 else None
     log.info("resuming %s from step %d (d = %.6g mm)", part, info.step, info.displacement)
 
     def prepare(protocol: Protocol, writer: HistoryWriter, figures: _StateFigures) -> None:
-        mine = np.array([v.point for v in protocol.problem.model.mesh.vertices])
-        if stored is not None and (stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)):
+        whole = protocol.problem.model.serial_mesh  # rank 0's over MPI ranks
+        differs = False
+        if whole is not None and stored is not None:
+            mine = np.array([v.point for v in whole.vertices])
+            differs = stored.shape != mine.shape or not np.allclose(stored, mine, atol=1e-12)
+        if world.bcast(differs):
             raise HistoryFileError(f"--resume: the mesh rebuilt from the stored config differs from "
                                    f"the one in {part} (another netgen version?)")
         if preload_arrays is not None:
@@ -257,24 +272,28 @@ def resume(path: str | os.PathLike, callback: Callable[[StepRecord], None] | Non
             figures.at_preload(records[preload_step].contact_area)
         figures.peak_arrays = peak_arrays
         protocol.load_checkpoint(arrays)
-        writer.truncate(rows)
+        if writer is not None:  # rank 0 (ngrve.parallel)
+            writer.truncate(rows)
 
     return _run(h.config, final, callback, command_line, resume=(prepare, state, records))
 
 
 def _run(config: Config, path: str, callback, command_line, resume=None) -> Simulation:
-    refuse_mpi()
+    world = parallel.world()
+    parallel.check(config)
     start = time.perf_counter()
     writer = None
     accuracy, known = sizing.accuracy(config)
-    if not known:
+    if not known and world.root:
         log.warning(accuracy)
     try:
         with task_manager(config.solver.threads):
             model = build_mesh(config)
-            if path:
-                writer = HistoryWriter(path, config, StepRecord, mesh=model.mesh,
+            if path and world.root:  # rank 0 alone writes (ngrve.parallel)
+                writer = HistoryWriter(path, config, StepRecord, mesh=model.serial_mesh,
                                        command_line=command_line, resume=resume is not None)
+                if world.distributed:
+                    writer.set_attributes(mpi_ranks=world.size)
             problem = AdhesionProblem(config, model)
             state = records = None
             if resume is not None:
@@ -284,7 +303,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
             def on_step(rec: StepRecord) -> None:
                 if writer:
                     writer.append(rec)
-                if callback:
+                if callback and world.root:
                     callback(rec)
 
             figures = _StateFigures(problem)
@@ -303,7 +322,7 @@ def _run(config: Config, path: str, callback, command_line, resume=None) -> Simu
                 prepare(protocol, writer, figures)
             setup = time.perf_counter() - start
             log.info("set-up %.2f s, %d DOFs", setup, problem.field.ndof)
-            if writer:
+            if path:  # on every rank: a snapshot gathers the ranks' arrays
                 snapshots = _Snapshots(writer, protocol.checkpoint, config.output.snapshot_every)
             result = protocol.run()
             figures.at_stop(result)

@@ -136,20 +136,3 @@ def test_mpi_ranks_from_the_launcher(environ, expect):
     from ngrve.runtime import mpi_ranks
 
     assert mpi_ranks(environ) == expect
-
-
-def test_a_run_started_as_several_mpi_ranks_is_refused_before_any_work(tmp_path):
-    """``mpirun -np 2 ngrve run`` (here its environment, PMI_SIZE = 2, as MPICH's hydra sets it):
-    one line naming the ranks, a failed exit, no history file."""
-    import os
-    import subprocess
-    import sys
-
-    out = tmp_path / "run.h5"
-    env = {**os.environ, "PMI_SIZE": "2", "PMI_RANK": "0"}
-    proc = subprocess.run([sys.executable, "-m", "ngrve", "run", "--set", "geometry.cell=axisym", "-o", str(out)],
-                          env=env, capture_output=True, text=True, timeout=120)
-    assert proc.returncode != 0
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "one of 2 MPI ranks" in lines[0], proc.stderr
-    assert not out.exists() and not (tmp_path / "run.h5.part").exists()

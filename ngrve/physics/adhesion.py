@@ -49,6 +49,7 @@ import numpy as np
 from geometry.names import AXIS, GRIP, interface_region
 from geometry.probe import ProbeGeometry
 from ngrve.physics.cohesive import cohesive_potential, make_law, mode_mixity
+from ngrve import parallel
 from ngrve.config import Config
 from ngrve.physics.compiled import energies_for
 from ngrve.physics.hyperelastic import MixedField, NeoHookean, bulk_energy, bulk_request
@@ -126,7 +127,8 @@ class Energies:
 
     def __call__(self) -> tuple[float, float]:
         vec = self.field.gfu.vec
-        return self.bulk.Energy(vec), self.interface.Energy(vec)
+        world = parallel.world()
+        return world.sum(self.bulk.Energy(vec)), world.sum(self.interface.Energy(vec))
 
     def admissible(self) -> bool:
         """False if an element is turned inside out somewhere (J <= 0 at a point of NGSolve's
@@ -134,7 +136,7 @@ class Energies:
         its ln J, is not finite there, while the residual, with 1/J, can still vanish, so
         Newton may converge to such a state (seen after relaxation jumps at the very end of
         detachment)."""
-        return math.isfinite(ng.Integrate(self._bulk_now * ng.dx, self.field.mesh))
+        return math.isfinite(parallel.world().sum(ng.Integrate(self._bulk_now * ng.dx, self.field.mesh)))
 
 
 class AdhesionProblem:
@@ -225,7 +227,7 @@ class AdhesionProblem:
         geo = self.model.geometry
         area = math.pi * geo.contact_radius**2 * self.fraction if self.is_probe else geo.area
         force = max(c.loading.preload * self.fraction, c.cohesive.strength * area * FORCE_SCALE)
-        volume = ng.Integrate(self.field.volume_weight(), self.model.mesh)
+        volume = parallel.world().sum(ng.Integrate(self.field.volume_weight(), self.model.mesh))
         n_u = self.model.mesh.dim
         return {**{k: force for k in range(n_u)}, n_u: volume}
 

@@ -94,7 +94,8 @@ class MixedField:
 
     @property
     def ndof(self) -> int:
-        return self.space.ndof
+        """The number of DOFs of the whole problem (over every MPI rank: ``ndofglobal``)."""
+        return self.space.ndofglobal
 
     # --- kinematics of trial functions / grid functions -----------------------------------
     def split(self, fields=None):

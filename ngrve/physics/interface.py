@@ -46,6 +46,8 @@ import ngsolve as ng
 import numpy as np
 from ngsolve.comp import IntegrationRuleSpaceSurface
 
+from ngrve import parallel
+
 from ngrve.physics.cohesive import (as_mixity, contact_pressure, contact_potential,
                                     dissipated_energy_density, effective_separation,
                                     interface_potential, mode_scale2)
@@ -315,7 +317,7 @@ class Interface:
         h = self.history
         b = h.b.vec.FV().NumPy()
         new = new & (b == 0) if self.activation == "contact" else new
-        if not new.any():
+        if not parallel.world().any(new.any()):  # values() is collective over MPI ranks
             return
         now = [self.history.values(cf)[new] for cf in self.bond_cfs]
         if gap is not None:
@@ -360,11 +362,13 @@ class Interface:
         limit = np.where(lo < law.peak_opening, 0.5 * law.peak_opening,
                          (law.separation_opening - law.peak_opening) / 8)
         change = float(np.max((np.abs(e - before) / limit)[active])) if active.any() else 0.0
+        world = parallel.world()
+        change = world.max(change)
         w = self.field.volume_weight()
         mesh = self.field.mesh
 
         def integral(cf):
-            return ng.Integrate((w * cf) * self.ds, mesh)
+            return world.sum(ng.Integrate((w * cf) * self.ds, mesh))
 
         g = self.gap_cf
         contact = integral(ng.IfPos(-g, 1.0, 0.0))
@@ -391,7 +395,8 @@ class Interface:
         below = self._on_backing()
         if below is None:
             return 0.0
-        return ng.Integrate((self.field.volume_weight() * below) * self.ds, self.field.mesh)
+        return parallel.world().sum(ng.Integrate((self.field.volume_weight() * below) * self.ds,
+                                                 self.field.mesh))
 
     def backing_contact_from(self) -> float:
         """Least distance (mm, reference configuration) from the nearest pillar axis of an
@@ -402,14 +407,15 @@ class Interface:
             return math.nan
         rho = ng.x if self.axisymmetric else self.surface.axis_distance(ng.x, ng.y)
         touching = self.history.values(rho)[self.history.values(below) > 0.5]
-        return float(touching.min()) if touching.size else math.nan
+        least = parallel.world().array_min(touching)
+        return least if math.isfinite(least) else math.nan
 
     def traction_free(self) -> bool:
         """Whether no interface point is inside the cohesive range (every gap >= the separation
         opening): the interface then carries no traction."""
-        return bool(np.all(self.gap_values() >= self.law.separation_opening))
+        return parallel.world().all(bool(np.all(self.gap_values() >= self.law.separation_opening)))
 
     def lowest_z(self) -> float:
         """z of the lowest point of the interface face in the current state (mm; pillar tops,
         or the flat surface, at z = 0), over the history's points."""
-        return float(np.min(self.history.values(self.bond_cfs[self.field.mesh.dim - 1])))
+        return parallel.world().array_min(self.history.values(self.bond_cfs[self.field.mesh.dim - 1]))

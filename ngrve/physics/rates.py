@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import ngsolve as ng
 
+from ngrve import parallel
+
 
 def _squared_distance(u, v):
     return sum((ui - vi) * (ui - vi) for ui, vi in zip(u, v))
@@ -101,8 +103,8 @@ class InterfaceViscosity:
         """The viscous dissipation of a converged step (N mm of the cell)."""
         i = self.interface
         rate = i.gap_cf - self.g_last
-        return ng.Integrate((i.field.volume_weight() * (self.eta / self.dt) * self.mask()
-                             * rate * rate) * i.ds, i.field.mesh)
+        return parallel.world().sum(ng.Integrate((i.field.volume_weight() * (self.eta / self.dt)
+                                                  * self.mask() * rate * rate) * i.ds, i.field.mesh))
 
     def commit(self) -> None:
         self.g_last.Set(self.interface.gap_cf, definedon=self.interface.region)

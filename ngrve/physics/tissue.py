@@ -19,10 +19,13 @@ below 1 at a point marks an element the mesh can no longer follow.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import ngsolve as ng
 import numpy as np
+
+from ngrve import parallel
 
 
 @dataclass(frozen=True)
@@ -53,10 +56,20 @@ class TissueProbe:
         self.mises = ng.sqrt(1.5 * ng.InnerProduct(s, s)).Compile()
 
     def __call__(self) -> TissueFigures:
-        C = np.asarray(self.C(self.points)).reshape(-1, 3, 3)
-        lam2 = np.linalg.eigvalsh(C).max(axis=1)
-        k = int(np.argmax(lam2))
-        mises = float(np.max(self.mises(self.points)))
-        where = tuple(float(c) for c in np.asarray(self.X(self.points)).reshape(len(lam2), -1)[k])
-        least_J = float(np.min(self.J(self.points)))
-        return TissueFigures(float(np.sqrt(lam2[k])), mises, where, least_J)
+        world = parallel.world()
+        if len(self.points) == 0:  # an MPI rank without elements (rank 0)
+            stretch2, mises, where, least_J = -math.inf, -math.inf, (math.nan,) * self.X.dim, math.inf
+        else:
+            C = np.asarray(self.C(self.points)).reshape(-1, 3, 3)
+            lam2 = np.linalg.eigvalsh(C).max(axis=1)
+            k = int(np.argmax(lam2))
+            stretch2 = float(lam2[k])
+            mises = float(np.max(self.mises(self.points)))
+            where = tuple(float(c) for c in np.asarray(self.X(self.points)).reshape(len(lam2), -1)[k])
+            least_J = float(np.min(self.J(self.points)))
+        if world.distributed:  # the largest stretch's place from the rank that has it
+            best = world.max(stretch2)
+            owner = world.min(world.rank if stretch2 == best else world.size)
+            where = world.comm.bcast(where, root=owner)
+            stretch2, mises, least_J = best, world.max(mises), world.min(least_J)
+        return TissueFigures(float(np.sqrt(stretch2)), mises, where, least_J)

@@ -39,6 +39,8 @@ import math
 import ngsolve as ng
 import numpy as np
 
+from .. import parallel
+
 CONSTRAINTS = ("opening", "riks")
 
 
@@ -68,7 +70,7 @@ class PathConstraint:
 
     def opening_integral(self) -> float:
         """c(U) = int_Gamma b g dA at the current solution (mm^3)."""
-        return ng.Integrate(self._value_cf * self._ds, self.problem.model.mesh)
+        return parallel.world().sum(ng.Integrate(self._value_cf * self._ds, self.problem.model.mesh))
 
     def _along_tangent(self, solver, dd: float) -> tuple[float, np.ndarray]:
         """(change of c, change of U) along the equilibrium tangent for a grip step dd (the
@@ -101,7 +103,8 @@ class PathConstraint:
         """The predictor's previous step as the next :meth:`begin` takes it: the last start
         and the size tried from it where a step was accepted since, else as it was."""
         if (self.U_n is not None and self._tau_try > 0
-                and not np.array_equal(self.problem.field.gfu.vec.FV().NumPy(), self.U_n.FV().NumPy())):
+                and parallel.world().any(not np.array_equal(self.problem.field.gfu.vec.FV().NumPy(),
+                                                            self.U_n.FV().NumPy()))):
             return self.U_n.FV().NumPy().copy(), self.d_n, self._tau_try
         return self.U_prev, self.d_prev, self.tau_prev
 
@@ -163,16 +166,21 @@ class RiksConstraint(PathConstraint):
         p = problem
         # the displacement DOFs that move (free or grip)
         moving = np.array(list(p.free), dtype=bool) | (p.grip_indicator.vec.FV().NumPy() != 0)
-        self._mask = np.zeros(p.field.ndof, dtype=bool)
+        self._mask = np.zeros(p.field.space.ndof, dtype=bool)
         for c in range(len(p.field.components)):
             r = p.field.dofs_of(c)
             self._mask[r.start:r.stop] = moving[r.start:r.stop]
         self.direction: np.ndarray | None = None
         self._t_dot_U_n = 0.0
+        # over MPI ranks (t and U cumulated): each DOF counted once in t . U
+        self._owned = parallel.owned_mask(p.field.space)
+
+    def _dot(self, a: np.ndarray, b: np.ndarray) -> float:
+        return parallel.world().owned_dot(a, b, self._owned)
 
     def _unit(self, v: np.ndarray) -> np.ndarray | None:
         t = np.where(self._mask, v, 0.0)
-        n = float(np.linalg.norm(t))
+        n = math.sqrt(self._dot(t, t))
         return t / n if n > 0 else None
 
     def initial_tau(self, solver, dd: float) -> float:
@@ -183,7 +191,7 @@ class RiksConstraint(PathConstraint):
         if t is None:
             raise ValueError("riks constraint: the tangent predictor does not move the body")
         self.direction = t
-        return max(float(np.dot(t, dU)) * math.copysign(1.0, change), 1e-15)
+        return max(self._dot(t, dU) * math.copysign(1.0, change), 1e-15)
 
     def begin(self) -> None:
         """After an accepted step (U moved since the last start) the direction becomes that
@@ -196,11 +204,13 @@ class RiksConstraint(PathConstraint):
         super().begin()
         if self.direction is None:
             raise ValueError("riks constraint: no direction (call initial_tau first)")
-        self._t_dot_U_n = float(np.dot(self.direction, self.U_n.FV().NumPy()))
+        self._t_dot_U_n = self._dot(self.direction, self.U_n.FV().NumPy())
 
     def residual_and_gradient(self, tau: float) -> tuple[float, np.ndarray]:
         t = self.direction
-        return float(np.dot(t, self.problem.field.gfu.vec.FV().NumPy())) - self._t_dot_U_n - tau, t
+        # the gradient as the bordered solve takes it, distributed: t on the owned DOFs
+        g = t if self._owned is None else np.where(self._owned, t, 0.0)
+        return self._dot(t, self.problem.field.gfu.vec.FV().NumPy()) - self._t_dot_U_n - tau, g
 
     def accept(self) -> str:
         # the normal plane also cuts the elastic unloading branch (damage frozen), an

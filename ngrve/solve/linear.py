@@ -24,9 +24,12 @@ import time
 
 import numpy as np
 
+from .. import parallel
+
 log = logging.getLogger(__name__)
 
 INVERSES = ("sparsecholesky", "pardiso", "umfpack")
+PARALLEL_INVERSE = "masterinverse"  # over MPI ranks: gathered to rank 0 and factorised there
 KRYLOV_REFRESH = 0.5  # x maxiter: a Krylov solve that took more makes the next fresh tangent factorised
 
 
@@ -56,6 +59,8 @@ class DirectSolver:
         if inverse != "auto" and inverse not in INVERSES:
             raise ValueError(f"inverse: unknown {inverse!r} (allowed: auto, {', '.join(INVERSES)})")
         self.candidates = list(INVERSES) if inverse == "auto" else [inverse]
+        if parallel.world().distributed:  # the tangent gathered to rank 0 (ngrve.parallel)
+            self.candidates = [PARALLEL_INVERSE]
         self.check_tol = check_tol
         self.factorizations = 0
         self.kept = None  # a checked inverse kept for tangent reuse (see the module docstring)
@@ -111,7 +116,8 @@ class DirectSolver:
         gmres.Solve(rhs, out)
         r = gmres.residuals
         ok = (len(r) > 0 and all(math.isfinite(x) for x in r)
-              and (r[0] == 0 or r[-1] <= eta * r[0]) and np.all(np.isfinite(out.FV().NumPy())))
+              and (r[0] == 0 or r[-1] <= eta * r[0])
+              and parallel.world().all(bool(np.all(np.isfinite(out.FV().NumPy())))))
         return self._krylov_done(t0, gmres.iterations, maxiter, ok)
 
     def krylov_operator(self, operator, precondition, rhs: np.ndarray, eta: float,
@@ -149,6 +155,7 @@ class DirectSolver:
         ``out`` <- K^-1 ``rhs`` (the solve that checks it); None if every candidate failed."""
         free = np.array(list(freedofs), dtype=bool)
         check = rhs.CreateVector()
+        world = parallel.world()
         for name in self.candidates:
             if self._skip[name] > 0 and name != self.candidates[-1]:
                 self._skip[name] -= 1
@@ -162,10 +169,10 @@ class DirectSolver:
                 self.timings["factor"] += t1 - t0
                 self.timings["solve"] += time.perf_counter() - t1
                 x = out.FV().NumPy()
-                if np.all(np.isfinite(x)):
+                if world.all(bool(np.all(np.isfinite(x)))):
                     check.data = mat * out - rhs
-                    c, b = check.FV().NumPy()[free], rhs.FV().NumPy()[free]
-                    if np.linalg.norm(c) <= self.check_tol * max(np.linalg.norm(b), 1e-300):
+                    c, b = parallel.free_norm(check, free), parallel.free_norm(rhs, free)
+                    if c <= self.check_tol * max(b, 1e-300):
                         self.last = name
                         self.used[name] += 1
                         self._backoff[name] = self.RETRY_AFTER
@@ -227,7 +234,8 @@ class DirectSolver:
         """The factorisation of ``mat`` by solver ``name``: the kept one refactorised in place if
         it was made for this matrix and these free DOFs, else a new one (then kept)."""
         kept = self._factorizations.get(name)
-        if kept is not None and kept[0] is mat and np.array_equal(kept[1], free):
+        if (kept is not None and kept[0] is mat and np.array_equal(kept[1], free)
+                and name != PARALLEL_INVERSE):  # that one has no refactorisation in place
             kept[2].Update()
             return kept[2]
         inv = mat.Inverse(freedofs, inverse=name)

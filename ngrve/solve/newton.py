@@ -60,6 +60,7 @@ from typing import Callable
 
 import numpy as np
 
+from .. import parallel
 from .linear import DirectSolver
 
 log = logging.getLogger(__name__)
@@ -131,8 +132,9 @@ class System:
         t0 = time.perf_counter()
         self.form.Apply(self.vec, self.res)
         self.linear.timings["residual"] += time.perf_counter() - t0
-        r = self.res.FV().NumPy()
+        r = parallel.cumulated(self.res).FV().NumPy()
         m = float(np.max(np.abs(self.weights[self.free] * r[self.free]))) if self.free.any() else 0.0
+        m = parallel.world().max(m if math.isfinite(m) else math.inf)
         return m if math.isfinite(m) else math.inf
 
     merit = residual_merit
@@ -208,6 +210,8 @@ class Bordered(System):
         b_np = self.b.FV().NumPy().copy()
         k_np = np.where(free, self.Ke.FV().NumPy(), 0.0)
         g_f = np.where(free, self.g, 0.0)
+        if parallel.world().distributed:
+            return False  # a dense bordered GMRES of local arrays (ngrve.parallel.check)
         gamma = float(np.dot(self.g, self.e_np))
         denom = float(np.dot(g_f, b_np)) + gamma
         if not abs(denom) > 1e-300:
@@ -255,10 +259,11 @@ class Bordered(System):
         self.du.data = -1.0 * self.du
         a_np, b_np = self.du.FV().NumPy(), self.b.FV().NumPy()
         t_np = b_np + self.e_np  # d U / d d along the equilibrium tangent
-        denom = float(np.dot(self.g, t_np))
+        world = parallel.world()  # g distributed, a and t cumulated
+        denom = world.dot(self.g, t_np)
         if abs(denom) < 1e-300:
             return False
-        self.dd = (-self.c - float(np.dot(self.g, a_np))) / denom
+        self.dd = (-self.c - world.dot(self.g, a_np)) / denom
         self.dU = a_np + self.dd * t_np
         return True
 

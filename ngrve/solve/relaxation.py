@@ -21,6 +21,8 @@ import logging
 
 import numpy as np
 
+from .. import parallel
+
 from .newton import NewtonResult
 
 log = logging.getLogger(__name__)
@@ -91,7 +93,7 @@ def relax(problem, solver, max_pseudo_steps: int = MAX_PSEUDO_STEPS,
                 break
             continue
         previous.data = here
-        moved = float(np.max(np.abs(problem.interface.gap_values() - before)))
+        moved = parallel.world().array_max(np.abs(problem.interface.gap_values() - before), 0.0)
         log.debug("relax: c = %.3g, %d iterations, interface moved %.3g mm", c, r.iterations, moved)
         if moved < settle or k % PLAIN_EVERY == 0:
             here.data = vec

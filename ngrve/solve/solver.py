@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 
+from .. import parallel
 from .linear import DirectSolver, dof_weights
 from .newton import Bordered, Equilibrium, NewtonOptions, NewtonResult, predict, solve, solve_bordered
 
@@ -26,6 +27,8 @@ def linear_method(linear: str, ndof: int) -> str:
     """"direct" or "krylov" for ``solver.linear`` on a problem of ``ndof`` DOFs."""
     if linear != "auto":
         return linear
+    if parallel.world().distributed:  # bordered Krylov solves are of local arrays
+        return "direct"
     return "krylov" if ndof >= KRYLOV_DOFS else "direct"
 
 
