@@ -716,3 +716,21 @@ def test_savkoor_briggs_fast():
         assert abs(rows[x]["shrinkage_error"]) < 0.01, rows[x]
     assert r["peak"] < r["T_c"]
     assert (STUDIES / "out" / "savkoor_briggs_fast.md").stat().st_size > 500
+
+
+@pytest.mark.xdist_group("mpi")
+def test_mpi_scaling_fast():
+    """The strong-scaling benchmark of one run over MPI ranks (studies/benchmarks/mpi_scaling.py,
+    axisymmetric cell): the 2-rank run has the one-process run's DOFs, steps, Newton iterations
+    and pull-off (to the Newton tolerance, 1e-8 relative), and its table is written."""
+    from test_parallel import MPIRUN
+
+    if MPIRUN is None:
+        pytest.skip('needs the mpi extra: pip install ".[mpi]"')
+    report = _load("mpi_scaling").main(["--fast"])
+    one, two = report["rows"]
+    assert (one["ranks"], two["ranks"]) == (1, 2)
+    assert (two["dofs"], two["steps"], two["newton"]) == (one["dofs"], one["steps"], one["newton"])
+    assert two["pull_off_force"] == pytest.approx(one["pull_off_force"], rel=1e-8)
+    assert report["model"]["parallel_s"] > 0
+    assert "2 ranks, 1 thread each" in (STUDIES / "out" / "mpi_scaling.md").read_text()
