@@ -67,7 +67,9 @@ def _compare(a, b) -> None:
 def test_two_ranks_write_the_history_of_one_process(tmp_path):
     """The axisymmetric nominal cell over 2 ranks (rank 0 holds no elements, rank 1 all) and
     as one process: the same steps, forces and areas to the Newton tolerance; one history
-    file, written by rank 0, that says how many ranks wrote it, and one summary printed."""
+    file, written by rank 0, that says how many ranks wrote it, and one summary printed. Its
+    snapshots hold each rank's part: reading them as a field of the stored mesh is refused on
+    one line."""
     one, two = tmp_path / "one.h5", tmp_path / "two.h5"
     p1 = _ngrve("run", *AXISYM, "-o", str(one))
     p2 = _ngrve("run", *AXISYM, "-o", str(two), ranks=2)
@@ -79,6 +81,11 @@ def test_two_ranks_write_the_history_of_one_process(tmp_path):
     assert int(b.attrs["dofs"]) == int(a.attrs["dofs"])  # the whole problem's DOFs, not a rank's
     _compare(a, b)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.h5", "two.h5"]
+    assert a.deformed("peak").displacement is not None
+    from ngrve.io.results import HistoryFileError
+
+    with pytest.raises(HistoryFileError, match="written by 2 MPI ranks.*run the case as one process"):
+        b.deformed("peak")
 
 
 def _rank_pid(rank: int, marker: str) -> int | None:

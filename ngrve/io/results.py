@@ -154,6 +154,12 @@ class History:
         mesh = self.mesh()
         field_, _ = problem_field(self.config, mesh)
         vec = arrays["solution"]
+        ranks = len(arrays.get("solution.rank_sizes", ()))
+        if ranks > 1:  # ngrve.parallel.World.gather_arrays: each rank's part in its own numbering
+            raise HistoryFileError(f"{self.path}: snapshot {info.step} was written by {ranks} MPI "
+                                   "ranks, each in its own DOF numbering, not the stored mesh's: its "
+                                   f"fields can be resumed (mpirun -np {ranks} ngrve run --resume), "
+                                   "not read here; run the case as one process to export them")
         if vec.size != field_.gfu.vec.size:
             raise HistoryFileError(f"{self.path}: snapshot {info.step} has {vec.size} values, the "
                                    f"mesh from the file gives {field_.gfu.vec.size}")
