@@ -125,9 +125,7 @@ def _distributed_mesh(config: Config, curve_order: int | None, start: float) -> 
     whole (and keeps it, curved, as ``MeshedModel.whole`` for the statistics and the history
     file) and distributes it; every rank curves its part with the geometry it built itself."""
     world = parallel.world()
-    if config.mesh.build == "wedge_images":
-        raise ConfigError("mesh.build", f"'wedge_images' is not distributed over MPI ranks "
-                          f"({world.size} here; allowed: netgen)")
+    parallel.check(config)  # mesh.build = "wedge_images" among what is not distributed
     whole = None
     geometry = build_geometry(config)
     occ = geometry.occ_geometry()
@@ -142,8 +140,7 @@ def _distributed_mesh(config: Config, curve_order: int | None, start: float) -> 
     mesh = ng.Mesh(part)
     mesh.Curve(order)
     model = _model(config, geometry, whole, start) if world.root else None
-    statistics = world.bcast(model.statistics if model is not None else None)
-    rim_size = world.bcast(model.rim_size if model is not None else None)
+    statistics, rim_size = world.bcast((model.statistics, model.rim_size) if model is not None else None)
     return MeshedModel(geometry, mesh, statistics, rim_size, time.perf_counter() - start, whole)
 
 

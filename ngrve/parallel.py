@@ -77,10 +77,6 @@ class World:
         """``obj`` of rank 0 on every rank."""
         return obj if self.comm is None else self.comm.bcast(obj, root=0)
 
-    def barrier(self) -> None:
-        if self.comm is not None:
-            self.comm.Barrier()
-
     # --- reductions of local arrays -------------------------------------------------------------
     def array_max(self, a: np.ndarray, empty: float = -math.inf) -> float:
         """max over every rank's entries of ``a`` (``empty`` where no rank has any)."""
@@ -128,10 +124,10 @@ class World:
         """The inverse of :meth:`gather_arrays`: rank 0 holds the gathered arrays (other ranks
         None); every rank gets its part. A file written by another number of ranks is refused."""
         if self.comm is None:
-            written = [len(v) for k, v in arrays.items() if k.endswith(RANK_SIZES)]
-            if written and max(written) > 1:
-                raise NgrveError(f"--resume: the snapshot was written by {max(written)} MPI ranks; "
-                                 f"resume it with `mpirun -np {max(written)} ngrve run --resume ...`")
+            ranks = written_by(arrays)
+            if ranks > 1:
+                raise NgrveError(f"--resume: the snapshot was written by {ranks} MPI ranks; "
+                                 f"resume it with `mpirun -np {ranks} ngrve run --resume ...`")
             return arrays
         keys = self.bcast(sorted(k for k in arrays if not k.endswith(RANK_SIZES)) if self.root else None)
         out = {}
@@ -158,6 +154,12 @@ class World:
 RANK_SIZES = "rank_sizes"
 SERIAL = World(None)
 
+
+def written_by(arrays: dict) -> int:
+    """The number of MPI ranks whose parts :meth:`World.gather_arrays` put into ``arrays`` (1:
+    one process's own arrays)."""
+    return max([len(v) for k, v in arrays.items() if k.endswith(RANK_SIZES)] or [1])
+
 # config keys whose code keeps rank-local arrays in global decisions: refused over MPI ranks
 # (key, the value allowed, what the other values need)
 DISTRIBUTED_KEYS = (
@@ -166,6 +168,7 @@ DISTRIBUTED_KEYS = (
     ("solver.method", ("arclength", "displacement"), "the dynamic method is not distributed"),
     ("cohesive.friction", (0.0,), "the friction law's slip state is not distributed"),
     ("loading.shear_travel", (0.0,), "the shear phase is not distributed"),
+    ("mesh.build", ("netgen",), "wedge_images is not distributed"),
 )
 
 
@@ -183,9 +186,6 @@ def check(config) -> None:
         if value not in allowed:
             raise ConfigError(key, f"must be {' or '.join(map(repr, allowed))} over {w.size} MPI "
                               f"ranks, got {value!r} ({why}; run one process)")
-    if config.mesh.build != "netgen":
-        raise ConfigError("mesh.build", f"must be 'netgen' over {w.size} MPI ranks, got "
-                          f"{config.mesh.build!r} (wedge_images is not distributed)")
 
 
 @lru_cache(maxsize=1)

@@ -21,6 +21,7 @@ import numpy as np
 from ngrve._version import __version__
 from ngrve.config import Config
 from ngrve.errors import NgrveError
+from ngrve.parallel import written_by
 from .history import PART, READABLE, SCHEMA
 
 
@@ -154,7 +155,7 @@ class History:
         mesh = self.mesh()
         field_, _ = problem_field(self.config, mesh)
         vec = arrays["solution"]
-        ranks = len(arrays.get("solution.rank_sizes", ()))
+        ranks = written_by(arrays)
         if ranks > 1:  # ngrve.parallel.World.gather_arrays: each rank's part in its own numbering
             raise HistoryFileError(f"{self.path}: snapshot {info.step} was written by {ranks} MPI "
                                    "ranks, each in its own DOF numbering, not the stored mesh's: its "

@@ -180,7 +180,7 @@ class RiksConstraint(PathConstraint):
 
     def _unit(self, v: np.ndarray) -> np.ndarray | None:
         t = np.where(self._mask, v, 0.0)
-        n = math.sqrt(self._dot(t, t))
+        n = parallel.world().owned_norm(t, self._owned)
         return t / n if n > 0 else None
 
     def initial_tau(self, solver, dd: float) -> float:

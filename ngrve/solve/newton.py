@@ -210,8 +210,6 @@ class Bordered(System):
         b_np = self.b.FV().NumPy().copy()
         k_np = np.where(free, self.Ke.FV().NumPy(), 0.0)
         g_f = np.where(free, self.g, 0.0)
-        if parallel.world().distributed:
-            return False  # a dense bordered GMRES of local arrays (ngrve.parallel.check)
         gamma = float(np.dot(self.g, self.e_np))
         denom = float(np.dot(g_f, b_np)) + gamma
         if not abs(denom) > 1e-300:
